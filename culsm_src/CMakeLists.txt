@@ -1,0 +1,80 @@
+# CuLSM engine: one executable, a CPU (OpenMP) backend always, a CUDA backend when available.
+set(CULSM_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (when a CUDA compiler is found), ON, OFF")
+set_property(CACHE CULSM_CUDA PROPERTY STRINGS AUTO ON OFF)
+option(CULSM_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+set(CULSM_SANITIZE "" CACHE STRING "Sanitizers for tests, e.g. address,undefined")
+set(CMAKE_CUDA_ARCHITECTURES 90 CACHE STRING "CUDA architectures (90: H100/H200)")
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+set(culsm_use_cuda OFF)
+if(CULSM_CUDA STREQUAL "ON" OR CULSM_CUDA STREQUAL "AUTO")
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    enable_language(CUDA)
+    set(culsm_use_cuda ON)
+  elseif(CULSM_CUDA STREQUAL "ON")
+    message(FATAL_ERROR "CULSM_CUDA=ON but no CUDA compiler was found (set CMAKE_CUDA_COMPILER)")
+  endif()
+endif()
+message(STATUS "CuLSM CUDA backend: ${culsm_use_cuda}")
+
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                OUTPUT_VARIABLE CULSM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT CULSM_GIT_COMMIT)
+  set(CULSM_GIT_COMMIT "unknown")
+endif()
+configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
+
+add_library(culsm_core STATIC
+  src/app/commands.cpp
+  src/app/progress.cpp
+  src/app/run.cpp
+  src/backend/cpu_backend.cpp
+  src/backend/device_arrays.cpp
+  src/io/atomic_file.cpp
+  src/io/data_file.cpp
+  src/io/dump.cpp
+  src/io/restart.cpp
+  src/io/thermo.cpp
+  src/io/tokens.cpp
+  src/model/create_bonds.cpp
+  src/model/stability.cpp
+  src/model/topology.cpp
+)
+if(culsm_use_cuda)
+  target_sources(culsm_core PRIVATE src/backend/cuda/cuda_backend.cu)
+  set_target_properties(culsm_core PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+  find_package(CUDAToolkit REQUIRED)
+  target_link_libraries(culsm_core PUBLIC CUDA::cudart_static)
+else()
+  target_sources(culsm_core PRIVATE src/backend/cuda_unavailable.cpp)
+endif()
+target_include_directories(culsm_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_features(culsm_core PUBLIC cxx_std_17)
+target_link_libraries(culsm_core PUBLIC OpenMP::OpenMP_CXX)
+
+set(culsm_warnings -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+# sqrt must not set errno and float conversions need not preserve FP-exception flags: otherwise
+# they count as side effects and the spring loop does not vectorise. Neither changes a result
+# (IEEE rounding stays; no -ffast-math).
+target_compile_options(culsm_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno -fno-trapping-math>)
+target_compile_options(culsm_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${culsm_warnings}>
+                                          $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-Wall,-Wextra --expt-relaxed-constexpr>)
+if(CULSM_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native culsm_has_march_native)
+  if(culsm_has_march_native)
+    target_compile_options(culsm_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-march=native -mprefer-vector-width=512>)
+  endif()
+endif()
+if(CULSM_SANITIZE)
+  target_compile_options(culsm_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=${CULSM_SANITIZE} -fno-omit-frame-pointer>)
+  target_link_options(culsm_core PUBLIC -fsanitize=${CULSM_SANITIZE})
+endif()
+
+add_executable(culsm src/app/main.cpp)
+target_link_libraries(culsm PRIVATE culsm_core)
+target_compile_options(culsm PRIVATE ${culsm_warnings})
+set_target_properties(culsm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,0 +1,115 @@
+// culsm: command line entry point. Exit codes are documented in culsm_src/README.md.
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "app/session.hpp"
+#include "backend/backend.hpp"
+#include "io/errors.hpp"
+#include "version.hpp"
+
+namespace {
+
+constexpr const char* kHelp =
+    "usage: culsm [options] [SCRIPT]     (reads the script from standard input without SCRIPT)\n"
+    "\n"
+    "CuLSM: lattice spring model engine (velocity Verlet, breakable linear springs).\n"
+    "\n"
+    "options:\n"
+    "  --backend auto|cpu|cuda  where to run (auto: CUDA when a GPU is present)\n"
+    "  --threads N              OpenMP threads of the CPU backend (default: OMP_NUM_THREADS or all)\n"
+    "  --quiet                  no thermo table on stdout\n"
+    "  --progress               progress bar on stderr even when it is not a terminal\n"
+    "  --version                print version, commit and available backends\n"
+    "  --help                   this text\n"
+    "\n"
+    "exit codes: 0 ok, 1 usage, 2 input error (FILE:LINE: message), 3 numerical instability,\n"
+    "            4 I/O error, 5 scene does not fit in memory\n";
+
+[[noreturn]] void usage_error(const std::string& msg) {
+  std::fprintf(stderr, "culsm: %s (see culsm --help)\n", msg.c_str());
+  std::exit(culsm::kExitUsage);
+}
+
+culsm::Options parse_options(int argc, char** argv) {
+  culsm::Options opt;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    auto value = [&]() -> std::string {
+      if (k + 1 >= argc) usage_error(a + " needs a value");
+      return argv[++k];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kHelp, stdout);
+      std::exit(0);
+    } else if (a == "--version") {
+      std::printf("culsm %s (commit %s)\nbackends: cpu%s\n", CULSM_VERSION, CULSM_GIT_COMMIT,
+                  culsm::cuda_compiled() ? " cuda" : "");
+      std::exit(0);
+    } else if (a == "--backend") {
+      const std::string b = value();
+      if (b == "auto") opt.backend = culsm::BackendChoice::automatic;
+      else if (b == "cpu") opt.backend = culsm::BackendChoice::cpu;
+      else if (b == "cuda") opt.backend = culsm::BackendChoice::cuda;
+      else usage_error("--backend must be auto, cpu or cuda");
+    } else if (a == "--threads") {
+      const std::string t = value();
+      char* end = nullptr;
+      const long n = std::strtol(t.c_str(), &end, 10);
+      if (*end != '\0' || n < 1 || n > 4096) usage_error("--threads needs a positive integer");
+      opt.threads = static_cast<int>(n);
+    } else if (a == "--quiet") {
+      opt.quiet = true;
+    } else if (a == "--progress") {
+      opt.progress = true;
+    } else if (!a.empty() && a[0] == '-') {
+      usage_error("unknown option " + a);
+    } else if (opt.script.empty()) {
+      opt.script = a;
+    } else {
+      usage_error("more than one script given");
+    }
+  }
+  return opt;
+}
+
+std::vector<std::string> read_lines(std::istream& in) {
+  std::vector<std::string> lines;
+  std::string s;
+  while (std::getline(in, s)) lines.push_back(s);
+  return lines;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  culsm::Session session;
+  session.options = parse_options(argc, argv);
+  try {
+    std::vector<std::string> lines;
+    std::string name = "<stdin>";
+    if (session.options.script.empty()) {
+      lines = read_lines(std::cin);
+    } else {
+      std::ifstream in(session.options.script);
+      if (!in) throw culsm::InputError(session.options.script + ": cannot open script: " + std::strerror(errno));
+      lines = read_lines(in);
+      name = session.options.script;
+    }
+    culsm::execute_script(session, lines, name);
+    if (session.backend && !session.options.quiet)
+      std::printf("culsm: backend %s\n", session.backend->describe().c_str());
+  } catch (const culsm::Error& e) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "culsm: error: %s\n", e.what());
+    return e.code();
+  } catch (const std::bad_alloc&) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "culsm: error: out of host memory\n");
+    return culsm::kExitResource;
+  }
+  return 0;
+}

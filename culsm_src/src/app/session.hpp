@@ -1,0 +1,64 @@
+// The state of one script execution: the system, the backend and the outputs requested so far.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backend/backend.hpp"
+#include "io/dump.hpp"
+#include "io/thermo.hpp"
+#include "io/tokens.hpp"
+#include "model/system.hpp"
+
+namespace culsm {
+
+enum class BackendChoice { automatic, cpu, cuda };
+
+struct Options {
+  BackendChoice backend = BackendChoice::automatic;
+  int threads = 0;  // 0: OpenMP default
+  bool quiet = false;
+  bool progress = false;  // forced on; otherwise only when stderr is a terminal
+  std::string script;     // empty: standard input
+};
+
+struct RestartSpec {
+  std::string pattern;
+  int64_t every = 0;
+};
+
+struct HaltSpec {
+  bool active = false;
+  real fraction = 0;
+};
+
+struct Session {
+  Options options;
+  std::string provenance;  // "culsm VERSION commit SHA backend B threads N precision float64", set with the backend
+  System sys;
+  bool have_system = false;
+  bool from_restart = false;
+  int dim_request = 0;  // `dimension` before read_data
+  std::unique_ptr<Backend> backend;
+  bool backend_current = false;  // the backend holds exactly sys
+  std::vector<DumpSpec> dumps;
+  std::unique_ptr<ThermoWriter> thermo;
+  RestartSpec restart;
+  HaltSpec halt;
+  int64_t last_output_step = -1;  // step whose outputs were written (no duplicates at run start)
+
+  // Host state changed: the backend must reload before the next run.
+  void touch(bool forces_changed) {
+    backend_current = false;
+    if (forces_changed) sys.forces_valid = false;
+  }
+};
+
+// Executes a whole script: a syntax check of every line first, then the commands in order.
+void execute_script(Session& session, const std::vector<std::string>& lines, const std::string& name);
+
+// `run DT N [upto]` (app/run.cpp).
+void run_command(Session& session, real dt, int64_t nsteps, bool upto, const Where& at);
+
+}  // namespace culsm

@@ -1,0 +1,58 @@
+// The interface every backend implements. Backends differ only in how they loop: the physics
+// (physics/*.hpp) and the data layout (backend/kernel_data.hpp) are shared. Host code never sees
+// CUDA syntax.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "model/system.hpp"
+
+namespace culsm {
+
+struct RunParams {
+  real dt = 0;
+  real damping = 0;  // fix viscous gamma
+};
+
+// Quantities reduced over the whole system in a fixed order (thread-count independent).
+struct Observation {
+  real pe = 0;
+  real ke = 0;
+  int64_t intact = 0;  // springs engaged at the current positions
+  int64_t broken = 0;  // the rest: broken for good, or reversible and beyond RC now
+  std::vector<std::array<real, 3>> reaction;  // per particle type: sum of spring forces on it
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual std::string describe() const = 0;
+  // Copies state, topology and parameters in. Called again whenever the host state changed.
+  virtual void load(const System& sys) = 0;
+  // Prepares for a run. When the loaded forces are not valid (fresh input, changed parameters),
+  // evaluates forces at the current state with the breaking rule, as LAMMPS does at setup.
+  virtual void setup(const RunParams& params) = 0;
+  // N complete velocity Verlet steps.
+  virtual void advance(int64_t nsteps) = 0;
+  // Copies positions, velocities, forces and spring states back.
+  virtual void fetch(System& sys) = 0;
+  virtual Observation observe() = 0;
+  // Per-particle virial (physics/virial.hpp), Voigt order, in System particle order.
+  virtual void stress(std::array<std::vector<real>, 6>& out) = 0;
+  // Index of the first particle with a non-finite position or velocity, or -1.
+  virtual int64_t first_nonfinite() = 0;
+};
+
+std::unique_ptr<Backend> make_cpu_backend(int threads);
+
+// CUDA backend (backend/cuda/); only when the engine was built with CUDA.
+bool cuda_compiled();
+// Number of usable CUDA devices (0 without a driver or a GPU).
+int cuda_device_count();
+std::unique_ptr<Backend> make_cuda_backend();
+
+}  // namespace culsm

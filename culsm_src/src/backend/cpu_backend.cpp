@@ -1,0 +1,229 @@
+// CPU backend: the shared kernel bodies (kernel_data.hpp) in OpenMP loops with a static schedule.
+// Every loop writes only its own element, and reductions sum fixed-size blocks in block order, so
+// results are bitwise identical for any thread count.
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "backend/backend.hpp"
+#include "backend/device_arrays.hpp"
+#include "backend/kernel_data.hpp"
+
+namespace culsm {
+namespace {
+
+constexpr int64_t kReduceBlock = 1024;
+
+// Sum of term(e) over [0, count): partial sums of fixed blocks, then the partials in order.
+template <typename Term>
+real block_sum(int64_t count, int threads, Term term) {
+  const int64_t nblocks = (count + kReduceBlock - 1) / kReduceBlock;
+  std::vector<real> partial(static_cast<size_t>(nblocks), 0);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int64_t b = 0; b < nblocks; ++b) {
+    real acc = 0;
+    const int64_t end = std::min(count, (b + 1) * kReduceBlock);
+    for (int64_t e = b * kReduceBlock; e < end; ++e) acc += term(e);
+    partial[b] = acc;
+  }
+  real total = 0;
+  for (const real p : partial) total += p;
+  return total;
+}
+
+class CpuBackend final : public Backend {
+ public:
+  explicit CpuBackend(int threads) : threads_(threads > 0 ? threads : omp_get_max_threads()) {}
+
+  std::string describe() const override { return "cpu threads " + std::to_string(threads_); }
+
+  void load(const System& sys) override {
+    model_ = flatten(sys);
+    for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
+      x_[c] = sys.x[c];
+      v_[c] = sys.v[c];
+      f_[c] = sys.f[c];
+      fs_[c].assign(static_cast<size_t>(model_.m) + 1, 0);
+    }
+    forces_valid_ = sys.forces_valid;
+  }
+
+  void setup(const RunParams& params) override {
+    params_ = params;
+    set_time_step(model_, params.dt);
+    if (!forces_valid_) {
+      dispatch([&](auto p) { evaluate_forces(p); });
+      forces_valid_ = true;
+    }
+  }
+
+  void advance(int64_t nsteps) override {
+    dispatch([&](auto p) { run_steps(p, nsteps); });
+  }
+
+  void fetch(System& sys) override {
+    for (int c = 0; c < model_.dim; ++c) {
+      sys.x[c] = x_[c];
+      sys.v[c] = v_[c];
+      sys.f[c] = f_[c];
+    }
+    model_.unpermute_codes(model_.code, sys.cutoff_code);
+    sys.forces_valid = forces_valid_;
+  }
+
+  Observation observe() override {
+    Observation o;
+    dispatch([&](auto p) { observe_into(p, o); });
+    return o;
+  }
+
+  void stress(std::array<std::vector<real>, 6>& out) override {
+    for (auto& a : out) a.assign(static_cast<size_t>(model_.n), 0);
+    dispatch([&](auto p) {
+#pragma omp parallel for schedule(static) num_threads(threads_)
+      for (int64_t i = 0; i < model_.n; ++i) {
+        real s[6];
+        stress_body(p, i, s);
+        for (int q = 0; q < 6; ++q) out[q][i] = s[q];
+      }
+    });
+  }
+
+  int64_t first_nonfinite() override {
+    int64_t first = model_.n;
+    dispatch([&](auto p) {
+#pragma omp parallel for schedule(static) reduction(min : first) num_threads(threads_)
+      for (int64_t i = 0; i < model_.n; ++i)
+        if (!finite_body(p, i)) first = std::min(first, i);
+    });
+    return first == model_.n ? -1 : first;
+  }
+
+ private:
+  template <int D>
+  KernelData<D> view() {
+    KernelData<D> p;
+    p.n = model_.n;
+    p.m = model_.m;
+    p.width = model_.adj.width;
+    for (int c = 0; c < D; ++c) {
+      p.x[c] = x_[c].data();
+      p.v[c] = v_[c].data();
+      p.f[c] = f_[c].data();
+      p.fs[c] = fs_[c].data();
+    }
+    p.type = model_.type.data();
+    p.mass = model_.mass.data();
+    p.half_dt_over_m = model_.half_dt_over_m.data();
+    p.fixed_mask = model_.fixed_mask.data();
+    p.v_fixed = model_.v_fixed.data();
+    p.si = model_.si.data();
+    p.sj = model_.sj.data();
+    p.k = model_.k.data();
+    p.r0 = model_.r0.data();
+    p.code = model_.code.data();
+    p.entry = model_.adj.entry.data();
+    p.dt = params_.dt;
+    p.damping = params_.damping;
+    return p;
+  }
+
+  template <typename Fn>
+  void dispatch(Fn&& fn) {
+    if (model_.dim == 2) fn(view<2>());
+    else fn(view<3>());
+  }
+
+  template <int D>
+  void evaluate_forces(const KernelData<D>& p) {
+    const int64_t n = p.n, m = p.m;
+#pragma omp parallel num_threads(threads_)
+    {
+#pragma omp for simd schedule(simd : static)
+      for (int64_t s = 0; s < m; ++s) spring_body(p, s);
+#pragma omp for schedule(static)
+      for (int64_t i = 0; i < n; ++i) force_body(p, i);
+    }
+  }
+
+  // Called inside a parallel region: a worksharing loop over particles.
+  template <int D, int W, StepEnd End>
+  static void particle_pass(const KernelData<D>& p, int64_t n) {
+#pragma omp for simd schedule(simd : static)
+    for (int64_t i = 0; i < n; ++i) particle_body<D, W, End>(p, i);
+  }
+
+  // Adjacency widths of the lattices we generate get a compiled slot count (square 4,
+  // triangular 6, simple cubic 6, FCC 12); anything else runs the generic loop.
+  template <int D>
+  void run_steps(const KernelData<D>& p, int64_t nsteps) {
+    switch (p.width) {
+      case 4: run_steps_w<D, 4>(p, nsteps); break;
+      case 6: run_steps_w<D, 6>(p, nsteps); break;
+      case 8: run_steps_w<D, 8>(p, nsteps); break;
+      case 12: run_steps_w<D, 12>(p, nsteps); break;
+      default: run_steps_w<D, 0>(p, nsteps); break;
+    }
+  }
+
+  template <int D, int W>
+  void run_steps_w(const KernelData<D>& shared, int64_t nsteps) {
+    const int64_t n = shared.n, m = shared.m;
+#pragma omp parallel num_threads(threads_)
+    {
+      // A private copy: stores through the arrays cannot alias it, so the array pointers stay in
+      // registers and the loops vectorise.
+      const KernelData<D> p = shared;
+#pragma omp for simd schedule(simd : static)
+      for (int64_t i = 0; i < n; ++i) initial_body(p, i);
+      for (int64_t step = 0; step < nsteps; ++step) {
+#pragma omp for simd schedule(simd : static)
+        for (int64_t s = 0; s < m; ++s) spring_body(p, s);
+        if (step + 1 < nsteps) particle_pass<D, W, StepEnd::fused_next_initial>(p, n);
+        else particle_pass<D, W, StepEnd::final_only>(p, n);
+      }
+    }
+  }
+
+  template <int D>
+  void observe_into(const KernelData<D>& p, Observation& o) {
+    o.pe = block_sum(p.m, threads_, [&](int64_t s) { return spring_energy_body(p, s); });
+    o.ke = block_sum(p.n, threads_, [&](int64_t i) { return kinetic_energy_body(p, i); });
+    int64_t broken = 0;
+#pragma omp parallel for schedule(static) reduction(+ : broken) num_threads(threads_)
+    for (int64_t s = 0; s < p.m; ++s) {
+      const int32_t i = p.si[s], j = p.sj[s];
+      real r2 = 0;
+      for (int c = 0; c < D; ++c) {
+        const real dc = p.x[c][j] - p.x[c][i];
+        r2 += dc * dc;
+      }
+      broken += engaged(p.code[s], r2) ? 0 : 1;
+    }
+    o.broken = broken;
+    o.intact = p.m - broken;
+    o.reaction.assign(model_.mass.size(), {0, 0, 0});
+    for (const int32_t i : model_.fixed_particles) {  // few particles: serial, fixed order
+      auto& r = o.reaction[p.type[i]];
+      for (int slot = 0; slot < p.width; ++slot) {
+        real d[D];
+        const real fac = slot_force(p, i, p.entry[slot * p.n + i], d);
+        for (int c = 0; c < D; ++c) r[c] += fac * d[c];
+      }
+    }
+  }
+
+  int threads_;
+  FlatModel model_;
+  RunParams params_;
+  std::array<std::vector<real>, 3> x_, v_, f_, fs_;
+  bool forces_valid_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> make_cpu_backend(int threads) { return std::make_unique<CpuBackend>(threads); }
+
+}  // namespace culsm

@@ -1,0 +1,61 @@
+#include "backend/device_arrays.hpp"
+
+#include <algorithm>
+#include <numeric>
+
+namespace culsm {
+
+FlatModel flatten(const System& sys) {
+  FlatModel fm;
+  fm.dim = sys.dim;
+  fm.n = sys.n();
+  fm.m = sys.m();
+  fm.type = sys.type;
+  const size_t nt = sys.ptypes.size();
+  fm.mass.assign(nt, 0);
+  fm.half_dt_over_m.assign(nt, 0);
+  fm.v_fixed.assign(3 * nt, 0);
+  fm.fixed_mask.assign(nt, 0);
+  for (size_t t = 1; t < nt; ++t) {
+    const auto& pt = sys.ptypes[t];
+    fm.mass[t] = pt.mass;
+    for (int c = 0; c < 3; ++c) {
+      if (pt.fixed[c]) fm.fixed_mask[t] |= 1 << c;
+      fm.v_fixed[3 * t + c] = pt.v_fixed[c];
+    }
+  }
+  fm.order.resize(static_cast<size_t>(fm.m));
+  std::iota(fm.order.begin(), fm.order.end(), int64_t{0});
+  auto low_end = [&](int64_t s) { return std::min(sys.si[s], sys.sj[s]); };
+  std::stable_sort(fm.order.begin(), fm.order.end(), [&](int64_t a, int64_t b) { return low_end(a) < low_end(b); });
+  auto gather = [&](const auto& src, auto& dst) {
+    dst.resize(static_cast<size_t>(fm.m));
+    for (int64_t s = 0; s < fm.m; ++s) dst[s] = src[fm.order[s]];
+  };
+  gather(sys.si, fm.si);
+  gather(sys.sj, fm.sj);
+  gather(sys.k, fm.k);
+  gather(sys.r0, fm.r0);
+  gather(sys.cutoff_code, fm.code);
+  fm.adj = build_adjacency(fm.n, fm.si, fm.sj);
+  fm.si.push_back(0);
+  fm.sj.push_back(0);
+  fm.k.push_back(0);
+  fm.r0.push_back(0);
+  fm.code.push_back(0);
+  for (int64_t i = 0; i < sys.n(); ++i)
+    if (fm.fixed_mask[sys.type[i]] != 0) fm.fixed_particles.push_back(static_cast<int32_t>(i));
+  return fm;
+}
+
+void FlatModel::unpermute_codes(const std::vector<real>& flat, std::vector<real>& out) const {
+  out.resize(static_cast<size_t>(m));
+  for (int64_t s = 0; s < m; ++s) out[order[s]] = flat[s];
+}
+
+void set_time_step(FlatModel& model, real dt) {
+  for (size_t t = 1; t < model.mass.size(); ++t)
+    model.half_dt_over_m[t] = model.mass[t] > 0 ? real(0.5) * dt / model.mass[t] : real(0);
+}
+
+}  // namespace culsm

@@ -1,0 +1,37 @@
+// Host-side preparation of the flat arrays every backend loads: per-type tables and padded
+// spring arrays. Built once per load() from the System, shared by the CPU and CUDA backends.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "model/system.hpp"
+#include "model/topology.hpp"
+
+namespace culsm {
+
+struct FlatModel {
+  int dim = 2;
+  int64_t n = 0, m = 0;
+  Adjacency adj;
+  std::vector<int32_t> type;
+  std::vector<real> mass, half_dt_over_m, v_fixed;  // per type (v_fixed: 3 per type)
+  std::vector<int32_t> fixed_mask;
+  std::vector<int32_t> si, sj;       // m + 1 (padding spring joins particle 0 to itself)
+  std::vector<real> k, r0, code;     // m + 1 (padding: k = 0, code = 0: never engaged)
+  std::vector<int32_t> fixed_particles;  // indices of particles with any prescribed component
+  // Springs are reordered by their lower end so that both passes walk memory in particle order
+  // (the file order, e.g. all horizontal springs and then all others, defeats the caches).
+  // order[k] is the System index of flat spring k.
+  std::vector<int64_t> order;
+
+  // Cutoff codes back in System order.
+  void unpermute_codes(const std::vector<real>& flat, std::vector<real>& out) const;
+};
+
+FlatModel flatten(const System& sys);
+
+// half_dt_over_m depends on dt, so it is filled at run setup.
+void set_time_step(FlatModel& model, real dt);
+
+}  // namespace culsm

@@ -1,0 +1,208 @@
+// The data layout the step kernels see, and the per-element bodies of every kernel, written once
+// for the CPU loops (backend/cpu_backend.cpp) and the CUDA kernels (backend/cuda/).
+//
+// One step, after an initial half kick (initial_body):
+//   spring pass   (spring_body, one spring each):   force factor and breaking rule, spring force
+//                                                   vector stored per spring (one square root
+//                                                   per spring, not per end)
+//   particle pass (particle_body, one particle each): gather the particle's spring forces in slot
+//                                                   order, damping, final half kick, and unless
+//                                                   the step ends a batch the next step's initial
+//                                                   half kick and drift. The particle pass reads
+//                                                   no neighbour positions, so it may move
+//                                                   particles in place.
+// Bytes moved per step (float64, D dimensions, W slots, m springs, n particles):
+//   spring pass   m (4 + 4 + 8 + 8 + 8) + m 2 * 8 D (end positions, mostly cache hits) + m 8 D (store)
+//   particle pass n (8 D x + 8 D v) * 2 + n W (4 + 8 D) + n 4 (type)
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "physics/integrator.hpp"
+#include "physics/precision.hpp"
+#include "physics/spring_law.hpp"
+#include "physics/virial.hpp"
+
+namespace culsm {
+
+template <int D>
+struct KernelData {
+  int64_t n = 0;  // particles
+  int64_t m = 0;  // springs (arrays hold m + 1: index m is the zero-force padding spring)
+  int width = 0;  // adjacency slots per particle
+  real* x[D] = {};
+  real* v[D] = {};
+  real* f[D] = {};  // total force of the last evaluation
+  const int32_t* type = nullptr;
+  // Per particle type (index 0 unused).
+  const real* mass = nullptr;
+  const real* half_dt_over_m = nullptr;
+  const int32_t* fixed_mask = nullptr;  // bit c: component c prescribed (int32: gatherable)
+  const real* v_fixed = nullptr;        // 3 per type
+  // Springs.
+  const int32_t* si = nullptr;
+  const int32_t* sj = nullptr;
+  const real* k = nullptr;
+  const real* r0 = nullptr;
+  real* code = nullptr;     // cutoff code (spring_law.hpp)
+  real* fs[D] = {};         // spring force on its first end
+  const int32_t* entry = nullptr;  // adjacency, slot-major (model/topology.hpp)
+  real dt = 0;
+  real damping = 0;
+};
+
+// Spring pass body: force of spring s and the breaking rule.
+template <int D>
+CULSM_HD void spring_body(const KernelData<D>& p, int64_t s) {
+  const int32_t i = p.si[s], j = p.sj[s];
+  real d[D];
+  real r2 = 0;
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    d[c] = p.x[c][j] - p.x[c][i];
+    r2 += d[c] * d[c];
+  }
+  const real code = p.code[s];
+  const real fac = spring_force_factor(p.k[s], p.r0[s], code, r2);
+  const real next = next_cutoff_code(code, r2);
+  if (next != code) p.code[s] = next;  // springs break rarely: no store traffic otherwise
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) p.fs[c][s] = fac * d[c];
+}
+
+// Sum of the spring forces on particle i, in its fixed slot order. W > 0 fixes the adjacency
+// width at compile time (the slot loop unrolls and the CPU loop over particles vectorises); W = 0
+// reads it from p.width.
+template <int D, int W>
+CULSM_HD void gather_spring_force(const KernelData<D>& p, int64_t i, real out[D]) {
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) out[c] = 0;
+  const int width = W > 0 ? W : p.width;
+  CULSM_UNROLL
+  for (int slot = 0; slot < width; ++slot) {
+    const int32_t e = p.entry[slot * p.n + i];
+    const int32_t s = e >> 1;
+    const real sign = (e & 1) ? real(-1) : real(1);
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) out[c] += sign * p.fs[c][s];
+  }
+}
+
+enum class StepEnd { final_only, fused_next_initial };
+
+// Particle pass body: forces, damping, final half kick; optionally the next initial half kick and
+// drift (identical arithmetic to running them as separate passes, so batching never changes bits).
+template <int D, int W, StepEnd End>
+CULSM_HD void particle_body(const KernelData<D>& p, int64_t i) {
+  const int32_t t = p.type[i];
+  const real h = p.half_dt_over_m[t];
+  const int32_t mask = p.fixed_mask[t];
+  real force[D];
+  gather_spring_force<D, W>(p, i, force);
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    real vc = p.v[c][i];
+    const real fc = force[c] + damping_force(p.damping, vc);
+    const bool fixed = (mask >> c) & 1u;
+    const real vfix = p.v_fixed[3 * t + c];
+    final_integrate(vc, fc, h, fixed, vfix);
+    if constexpr (End == StepEnd::fused_next_initial) {
+      real xc = p.x[c][i];
+      initial_integrate(xc, vc, fc, h, p.dt, fixed, vfix);
+      p.x[c][i] = xc;
+    } else {
+      p.f[c][i] = fc;
+    }
+    p.v[c][i] = vc;
+  }
+}
+
+// Total force at the current state without moving anything (run setup).
+template <int D>
+CULSM_HD void force_body(const KernelData<D>& p, int64_t i) {
+  real force[D];
+  gather_spring_force<D, 0>(p, i, force);
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) p.f[c][i] = force[c] + damping_force(p.damping, p.v[c][i]);
+}
+
+// Initial half kick and drift of the first step of a batch, from the stored forces.
+template <int D>
+CULSM_HD void initial_body(const KernelData<D>& p, int64_t i) {
+  const int32_t t = p.type[i];
+  const int32_t mask = p.fixed_mask[t];
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    real xc = p.x[c][i], vc = p.v[c][i];
+    initial_integrate(xc, vc, p.f[c][i], p.half_dt_over_m[t], p.dt, (mask >> c) & 1u, p.v_fixed[3 * t + c]);
+    p.x[c][i] = xc;
+    p.v[c][i] = vc;
+  }
+}
+
+// Energy of spring s at the current state.
+template <int D>
+CULSM_HD real spring_energy_body(const KernelData<D>& p, int64_t s) {
+  const int32_t i = p.si[s], j = p.sj[s];
+  real r2 = 0;
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    const real dc = p.x[c][j] - p.x[c][i];
+    r2 += dc * dc;
+  }
+  return spring_energy(p.k[s], p.r0[s], p.code[s], r2);
+}
+
+template <int D>
+CULSM_HD real kinetic_energy_body(const KernelData<D>& p, int64_t i) {
+  real v2 = 0;
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) v2 += p.v[c][i] * p.v[c][i];
+  return real(0.5) * p.mass[p.type[i]] * v2;
+}
+
+// Spring force on particle i recomputed from positions (observers: reactions, stress).
+template <int D>
+CULSM_HD real slot_force(const KernelData<D>& p, int64_t i, int32_t e, real d[D]) {
+  const int32_t s = e >> 1;
+  const int32_t j = (e & 1) ? p.si[s] : p.sj[s];
+  real r2 = 0;
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    d[c] = p.x[c][j] - p.x[c][i];
+    r2 += d[c] * d[c];
+  }
+  return spring_force_factor(p.k[s], p.r0[s], p.code[s], r2);  // padding spring: code 0, no force
+}
+
+// Per-particle virial of LAMMPS compute stress/atom, Voigt order; 2D leaves zz, xz, yz at 0.
+template <int D>
+CULSM_HD void stress_body(const KernelData<D>& p, int64_t i, real out[6]) {
+  const real mi = p.mass[p.type[i]];
+  CULSM_UNROLL
+  for (int q = 0; q < 6; ++q) {
+    const int a = kVoigtA[q], b = kVoigtB[q];
+    out[q] = (a < D && b < D) ? kinetic_stress_term(mi, p.v[a][i], p.v[b][i]) : real(0);
+  }
+  CULSM_UNROLL
+  for (int slot = 0; slot < p.width; ++slot) {
+    real d[D];
+    const real fac = slot_force<D>(p, i, p.entry[slot * p.n + i], d);
+    CULSM_UNROLL
+    for (int q = 0; q < 6; ++q) {
+      const int a = kVoigtA[q], b = kVoigtB[q];
+      if (a < D && b < D) out[q] += spring_virial_term(fac, d[a], d[b]);
+    }
+  }
+}
+
+template <int D>
+CULSM_HD bool finite_body(const KernelData<D>& p, int64_t i) {
+  bool ok = true;
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) ok = ok && is_finite(p.x[c][i]) && is_finite(p.v[c][i]);
+  return ok;
+}
+
+}  // namespace culsm

@@ -1,0 +1,87 @@
+#include "io/atomic_file.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+
+#include "io/errors.hpp"
+
+namespace culsm {
+namespace {
+constexpr size_t kBufferBytes = 1 << 20;
+
+[[noreturn]] void io_fail(const std::string& what, const std::string& path, int err) {
+  throw IoError(path + ": " + what + ": " + std::strerror(err));
+}
+}  // namespace
+
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
+  tmp_ = path_ + ".tmp-" + std::to_string(static_cast<long>(::getpid()));
+  fp_ = std::fopen(tmp_.c_str(), "wb");
+  if (!fp_) io_fail("cannot create", tmp_, errno);
+  buf_.reserve(kBufferBytes + 4096);
+}
+
+AtomicFile::~AtomicFile() {
+  if (fp_) std::fclose(fp_);
+  if (!committed_) std::remove(tmp_.c_str());
+}
+
+void AtomicFile::drain() {
+  if (buf_.empty()) return;
+  if (std::fwrite(buf_.data(), 1, buf_.size(), fp_) != buf_.size()) io_fail("write failed", tmp_, errno);
+  buf_.clear();
+}
+
+AtomicFile& AtomicFile::operator<<(std::string_view s) {
+  buf_.append(s);
+  if (buf_.size() > kBufferBytes) drain();
+  return *this;
+}
+
+AtomicFile& AtomicFile::operator<<(char c) {
+  buf_.push_back(c);
+  if (buf_.size() > kBufferBytes) drain();
+  return *this;
+}
+
+AtomicFile& AtomicFile::operator<<(real v) {
+  char tmp[32];
+  const auto res = std::to_chars(tmp, tmp + sizeof tmp, v);
+  return *this << std::string_view(tmp, static_cast<size_t>(res.ptr - tmp));
+}
+
+AtomicFile& AtomicFile::operator<<(int64_t v) {
+  char tmp[24];
+  const auto res = std::to_chars(tmp, tmp + sizeof tmp, v);
+  return *this << std::string_view(tmp, static_cast<size_t>(res.ptr - tmp));
+}
+
+void AtomicFile::write_bytes(const void* data, size_t bytes) {
+  drain();
+  if (bytes > 0 && std::fwrite(data, 1, bytes, fp_) != bytes) io_fail("write failed", tmp_, errno);
+}
+
+void AtomicFile::flush() {
+  drain();
+  if (std::fflush(fp_) != 0) io_fail("write failed", tmp_, errno);
+}
+
+void AtomicFile::commit() {
+  flush();
+  const int rc = std::fclose(fp_);
+  fp_ = nullptr;
+  if (rc != 0) io_fail("write failed", tmp_, errno);
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) io_fail("cannot rename to final name", path_, errno);
+  committed_ = true;
+}
+
+std::string format_real(real v) {
+  char tmp[32];
+  const auto res = std::to_chars(tmp, tmp + sizeof tmp, v);
+  return std::string(tmp, static_cast<size_t>(res.ptr - tmp));
+}
+
+}  // namespace culsm

@@ -1,0 +1,18 @@
+// LAMMPS data files (atom_style bond or atomic) in and out.
+#pragma once
+
+#include <string>
+
+#include "model/system.hpp"
+
+namespace culsm {
+
+// Reads FILE into a fresh System (particles sorted by id, springs in file order with parameters
+// still unset). Throws InputError "FILE:LINE: message" for anything malformed or impossible.
+System read_data_file(const std::string& path);
+
+// Writes the current state as atom_style bond (Masses, Atoms, Velocities, Bonds of intact
+// springs), atomically (temporary file, then rename).
+void write_data_file(const System& sys, const std::string& path, const std::string& title);
+
+}  // namespace culsm

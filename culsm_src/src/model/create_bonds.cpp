@@ -1,0 +1,104 @@
+#include "model/create_bonds.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_set>
+
+#include <stdexcept>
+
+namespace culsm {
+namespace {
+
+uint64_t pair_key(int32_t a, int32_t b) {
+  const auto lo = static_cast<uint64_t>(std::min(a, b)), hi = static_cast<uint64_t>(std::max(a, b));
+  return (lo << 32) | hi;
+}
+
+}  // namespace
+
+int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, real rmax) {
+  const int dim = sys.dim;
+  std::vector<int32_t> cand;
+  for (int64_t i = 0; i < sys.n(); ++i)
+    if (sys.type[i] == ti || sys.type[i] == tj) cand.push_back(static_cast<int32_t>(i));
+  if (cand.empty()) return 0;
+
+  // Cell list over the candidates' bounding box; cell edge rmax, so partners are in the 3^dim
+  // surrounding cells.
+  std::array<real, 3> lo{0, 0, 0}, hi{0, 0, 0};
+  std::array<int64_t, 3> nc{1, 1, 1};
+  for (int d = 0; d < dim; ++d) {
+    lo[d] = hi[d] = sys.x[d][cand[0]];
+    for (const int32_t i : cand) {
+      lo[d] = std::min(lo[d], sys.x[d][i]);
+      hi[d] = std::max(hi[d], sys.x[d][i]);
+    }
+    nc[d] = std::max<int64_t>(1, static_cast<int64_t>((hi[d] - lo[d]) / rmax) + 1);
+  }
+  const int64_t ncells = nc[0] * nc[1] * nc[2];
+  if (ncells > 16 * static_cast<int64_t>(cand.size()) + 1024)
+    throw std::invalid_argument("RMAX is too small for the particles' extent (too many cells)");
+  auto cell_coord = [&](int32_t i, int d) {
+    return std::min<int64_t>(nc[d] - 1, static_cast<int64_t>((sys.x[d][i] - lo[d]) / rmax));
+  };
+  std::vector<int64_t> start(static_cast<size_t>(ncells) + 1, 0);
+  std::vector<int64_t> cell_of(cand.size());
+  for (size_t c = 0; c < cand.size(); ++c) {
+    int64_t idx = 0;
+    for (int d = dim - 1; d >= 0; --d) idx = idx * nc[d] + cell_coord(cand[c], d);
+    cell_of[c] = idx;
+    ++start[idx + 1];
+  }
+  for (int64_t c = 0; c < ncells; ++c) start[c + 1] += start[c];
+  std::vector<int32_t> members(cand.size());
+  {
+    std::vector<int64_t> fill(start.begin(), start.end() - 1);
+    for (size_t c = 0; c < cand.size(); ++c) members[fill[cell_of[c]]++] = cand[c];
+  }
+
+  std::unordered_set<uint64_t> existing;
+  existing.reserve(static_cast<size_t>(sys.m()) * 2);
+  for (int64_t s = 0; s < sys.m(); ++s) existing.insert(pair_key(sys.si[s], sys.sj[s]));
+
+  const real rmin2 = rmin * rmin, rmax2 = rmax * rmax;
+  std::vector<std::pair<int32_t, int32_t>> found;
+  for (const int32_t i : cand) {
+    std::array<int64_t, 3> ci{0, 0, 0};
+    for (int d = 0; d < dim; ++d) ci[d] = cell_coord(i, d);
+    for (int64_t dz = (dim == 3 ? -1 : 0); dz <= (dim == 3 ? 1 : 0); ++dz)
+      for (int64_t dy = -1; dy <= 1; ++dy)
+        for (int64_t dx = -1; dx <= 1; ++dx) {
+          const std::array<int64_t, 3> cc{ci[0] + dx, ci[1] + dy, ci[2] + dz};
+          bool inside = true;
+          for (int d = 0; d < 3; ++d) inside = inside && cc[d] >= 0 && cc[d] < nc[d];
+          if (!inside) continue;
+          const int64_t idx = (cc[2] * nc[1] + cc[1]) * nc[0] + cc[0];
+          for (int64_t p = start[idx]; p < start[idx + 1]; ++p) {
+            const int32_t j = members[p];
+            if (j <= i) continue;  // each unordered pair once
+            const bool types_match = (sys.type[i] == ti && sys.type[j] == tj) || (sys.type[i] == tj && sys.type[j] == ti);
+            if (!types_match) continue;
+            real r2 = 0;
+            for (int d = 0; d < dim; ++d) {
+              const real dd = sys.x[d][j] - sys.x[d][i];
+              r2 += dd * dd;
+            }
+            if (r2 < rmin2 || r2 > rmax2) continue;
+            if (existing.count(pair_key(i, j))) continue;
+            found.emplace_back(i, j);
+          }
+        }
+  }
+  std::sort(found.begin(), found.end());
+  for (const auto& [i, j] : found) {
+    sys.si.push_back(i);
+    sys.sj.push_back(j);
+    sys.stype.push_back(spring_type);
+    sys.k.push_back(0);
+    sys.r0.push_back(0);
+    sys.cutoff_code.push_back(0);
+  }
+  return static_cast<int64_t>(found.size());
+}
+
+}  // namespace culsm
