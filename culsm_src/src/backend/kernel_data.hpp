@@ -182,7 +182,7 @@ CULSM_HD void stress_body(const KernelData<D>& p, int64_t i, real out[6]) {
   const real mi = p.mass[p.type[i]];
   CULSM_UNROLL
   for (int q = 0; q < 6; ++q) {
-    const int a = kVoigtA[q], b = kVoigtB[q];
+    const int a = voigt_a(q), b = voigt_b(q);
     out[q] = (a < D && b < D) ? kinetic_stress_term(mi, p.v[a][i], p.v[b][i]) : real(0);
   }
   CULSM_UNROLL
@@ -191,7 +191,7 @@ CULSM_HD void stress_body(const KernelData<D>& p, int64_t i, real out[6]) {
     const real fac = slot_force<D>(p, i, p.entry[slot * p.n + i], d);
     CULSM_UNROLL
     for (int q = 0; q < 6; ++q) {
-      const int a = kVoigtA[q], b = kVoigtB[q];
+      const int a = voigt_a(q), b = voigt_b(q);
       if (a < D && b < D) out[q] += spring_virial_term(fac, d[a], d[b]);
     }
   }

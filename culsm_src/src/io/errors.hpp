@@ -13,6 +13,7 @@ enum ExitCode : int {
   kExitUnstable = 3,
   kExitIo = 4,
   kExitResource = 5,
+  kExitDevice = 6,
 };
 
 // Base of all engine errors; what() is the complete one-line message.

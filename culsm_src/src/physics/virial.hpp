@@ -8,9 +8,9 @@
 
 namespace culsm {
 
-// Voigt order of the six components, as in LAMMPS: xx yy zz xy xz yz.
-constexpr int kVoigtA[6] = {0, 1, 2, 0, 0, 1};
-constexpr int kVoigtB[6] = {0, 1, 2, 1, 2, 2};
+// Voigt order of the six components, as in LAMMPS: xx yy zz xy xz yz (component q = a b).
+CULSM_HD int voigt_a(int q) { return q < 3 ? q : (q == 5 ? 1 : 0); }
+CULSM_HD int voigt_b(int q) { return q < 3 ? q : (q == 3 ? 1 : 2); }
 
 // Contribution of one engaged spring to either end (the same for both: del enters twice).
 CULSM_HD real spring_virial_term(real f, real del_a, real del_b) { return real(0.5) * f * del_a * del_b; }

@@ -1,0 +1,417 @@
+// CUDA backend: the shared kernel bodies (backend/kernel_data.hpp), one thread per spring and one
+// per particle. Batches of steps are captured once into a CUDA graph and replayed, so a batch
+// costs one launch and no host synchronisation. Determinism: every kernel writes only its own
+// elements; floating-point reductions sum fixed blocks in a fixed tree order (no float atomics);
+// only integer counters use atomics, which are exact.
+#include <cuda_runtime.h>
+
+#include <algorithm>
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "backend/backend.hpp"
+#include "backend/device_arrays.hpp"
+#include "backend/kernel_data.hpp"
+#include "io/errors.hpp"
+
+namespace culsm {
+namespace {
+
+#define CULSM_CUDA_CHECK(call)                                                                  \
+  do {                                                                                          \
+    const cudaError_t err_ = (call);                                                            \
+    if (err_ != cudaSuccess)                                                                    \
+      throw Error(kExitDevice, std::string("CUDA error in ") + #call + ": " + cudaGetErrorString(err_)); \
+  } while (0)
+
+constexpr int kBlock = 256;
+constexpr int kReduceBlock = 256;       // threads per reduction block (power of two)
+constexpr int64_t kMaxGraphSteps = 1000;  // longer batches replay several graphs (same bits)
+
+int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / kBlock); }
+
+template <int D>
+__global__ void spring_kernel(KernelData<D> p) {
+  const int64_t s = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (s < p.m) spring_body(p, s);
+}
+
+template <int D, int W, StepEnd End>
+__global__ void particle_kernel(KernelData<D> p) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i < p.n) particle_body<D, W, End>(p, i);
+}
+
+template <int D>
+__global__ void initial_kernel(KernelData<D> p) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i < p.n) initial_body(p, i);
+}
+
+template <int D>
+__global__ void force_kernel(KernelData<D> p) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i < p.n) force_body(p, i);
+}
+
+// Block partial sums of term(e) with a fixed shared-memory tree: same order on every run.
+template <int D, typename Term>
+__global__ void partial_sum_kernel(KernelData<D> p, int64_t count, Term term, real* partial) {
+  __shared__ real buf[kReduceBlock];
+  const int64_t e = blockIdx.x * static_cast<int64_t>(kReduceBlock) + threadIdx.x;
+  buf[threadIdx.x] = e < count ? term(p, e) : real(0);
+  __syncthreads();
+  for (int stride = kReduceBlock / 2; stride > 0; stride /= 2) {
+    if (static_cast<int>(threadIdx.x) < stride) buf[threadIdx.x] += buf[threadIdx.x + stride];
+    __syncthreads();
+  }
+  if (threadIdx.x == 0) partial[blockIdx.x] = buf[0];
+}
+
+struct SpringEnergyTerm {
+  template <int D>
+  __device__ real operator()(const KernelData<D>& p, int64_t s) const { return spring_energy_body(p, s); }
+};
+struct KineticEnergyTerm {
+  template <int D>
+  __device__ real operator()(const KernelData<D>& p, int64_t i) const { return kinetic_energy_body(p, i); }
+};
+
+template <int D>
+__global__ void broken_count_kernel(KernelData<D> p, unsigned long long* count) {
+  const int64_t s = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (s >= p.m) return;
+  real r2 = 0;
+  for (int c = 0; c < D; ++c) {
+    const real dc = p.x[c][p.sj[s]] - p.x[c][p.si[s]];
+    r2 += dc * dc;
+  }
+  if (!engaged(p.code[s], r2)) atomicAdd(count, 1ull);  // integer: exact in any order
+}
+
+// Spring force on each fixed particle (summed on the host in particle order).
+template <int D>
+__global__ void reaction_kernel(KernelData<D> p, const int32_t* particles, int64_t count, real* out) {
+  const int64_t k = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (k >= count) return;
+  const int64_t i = particles[k];
+  real acc[D];
+  for (int c = 0; c < D; ++c) acc[c] = 0;
+  for (int slot = 0; slot < p.width; ++slot) {
+    real d[D];
+    const real fac = slot_force(p, i, p.entry[slot * p.n + i], d);
+    for (int c = 0; c < D; ++c) acc[c] += fac * d[c];
+  }
+  for (int c = 0; c < D; ++c) out[c * count + k] = acc[c];
+}
+
+template <int D>
+__global__ void stress_kernel(KernelData<D> p, real* out) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i >= p.n) return;
+  real s[6];
+  stress_body(p, i, s);
+  for (int q = 0; q < 6; ++q) out[q * p.n + i] = s[q];
+}
+
+template <int D>
+__global__ void nonfinite_kernel(KernelData<D> p, unsigned long long* first) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i < p.n && !finite_body(p, i)) atomicMin(first, static_cast<unsigned long long>(i));
+}
+
+// A typed device allocation.
+template <typename T>
+class DeviceBuffer {
+ public:
+  DeviceBuffer() = default;
+  DeviceBuffer(const DeviceBuffer&) = delete;
+  DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+  ~DeviceBuffer() { if (ptr_) cudaFree(ptr_); }
+  void upload(const std::vector<T>& host) {
+    resize(host.size());
+    if (!host.empty()) CULSM_CUDA_CHECK(cudaMemcpy(ptr_, host.data(), host.size() * sizeof(T), cudaMemcpyHostToDevice));
+  }
+  void resize(size_t n) {
+    if (n == size_) return;
+    if (ptr_) CULSM_CUDA_CHECK(cudaFree(ptr_));
+    ptr_ = nullptr;
+    size_ = n;
+    if (n > 0) CULSM_CUDA_CHECK(cudaMalloc(&ptr_, n * sizeof(T)));
+  }
+  void download(std::vector<T>& host, size_t n) const {
+    host.resize(n);
+    if (n > 0) CULSM_CUDA_CHECK(cudaMemcpy(host.data(), ptr_, n * sizeof(T), cudaMemcpyDeviceToHost));
+  }
+  T* get() const { return ptr_; }
+
+ private:
+  T* ptr_ = nullptr;
+  size_t size_ = 0;
+};
+
+class CudaBackend final : public Backend {
+ public:
+  CudaBackend() {
+    CULSM_CUDA_CHECK(cudaGetDevice(&device_));
+    cudaDeviceProp prop{};
+    CULSM_CUDA_CHECK(cudaGetDeviceProperties(&prop, device_));
+    name_ = prop.name;
+    CULSM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
+  }
+  ~CudaBackend() override {
+    clear_graphs();
+    cudaStreamDestroy(stream_);
+  }
+
+  std::string describe() const override { return "cuda device " + std::to_string(device_) + " (" + name_ + ")"; }
+
+  void load(const System& sys) override {
+    model_ = flatten(sys);
+    check_fits();
+    const size_t m1 = static_cast<size_t>(model_.m) + 1;
+    for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
+      x_[c].upload(sys.x[c]);
+      v_[c].upload(sys.v[c]);
+      f_[c].upload(sys.f[c]);
+      fs_[c].resize(m1);
+    }
+    type_.upload(model_.type);
+    mass_.upload(model_.mass);
+    fixed_mask_.upload(model_.fixed_mask);
+    v_fixed_.upload(model_.v_fixed);
+    half_dt_over_m_.resize(model_.mass.size());
+    si_.upload(model_.si);
+    sj_.upload(model_.sj);
+    k_.upload(model_.k);
+    r0_.upload(model_.r0);
+    code_.upload(model_.code);
+    entry_.upload(model_.adj.entry);
+    fixed_particles_.upload(model_.fixed_particles);
+    reaction_.resize(3 * std::max<size_t>(1, model_.fixed_particles.size()));
+    stress_.resize(0);
+    partial_.resize(static_cast<size_t>(std::max<int64_t>(model_.n, model_.m) / kReduceBlock + 2));
+    counter_.resize(1);
+    forces_valid_ = sys.forces_valid;
+    clear_graphs();
+  }
+
+  void setup(const RunParams& params) override {
+    if (params.dt != params_.dt || params.damping != params_.damping) clear_graphs();
+    params_ = params;
+    set_time_step(model_, params.dt);
+    half_dt_over_m_.upload(model_.half_dt_over_m);
+    if (!forces_valid_) {
+      dispatch([&](auto p) {
+        spring_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p);
+        force_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+      });
+      CULSM_CUDA_CHECK(cudaGetLastError());
+      forces_valid_ = true;
+    }
+  }
+
+  void advance(int64_t nsteps) override {
+    while (nsteps > 0) {
+      const int64_t batch = std::min(nsteps, kMaxGraphSteps);
+      CULSM_CUDA_CHECK(cudaGraphLaunch(graph_for(batch), stream_));
+      nsteps -= batch;
+    }
+  }
+
+  void fetch(System& sys) override {
+    CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
+    const size_t n = static_cast<size_t>(model_.n);
+    for (int c = 0; c < model_.dim; ++c) {
+      x_[c].download(sys.x[c], n);
+      v_[c].download(sys.v[c], n);
+      f_[c].download(sys.f[c], n);
+    }
+    std::vector<real> code;
+    code_.download(code, static_cast<size_t>(model_.m) + 1);
+    model_.unpermute_codes(code, sys.cutoff_code);
+    sys.forces_valid = forces_valid_;
+  }
+
+  Observation observe() override {
+    Observation o;
+    dispatch([&](auto p) {
+      o.pe = block_sum(p, p.m, SpringEnergyTerm{});
+      o.ke = block_sum(p, p.n, KineticEnergyTerm{});
+      unsigned long long broken = 0;
+      CULSM_CUDA_CHECK(cudaMemsetAsync(counter_.get(), 0, sizeof broken, stream_));
+      if (p.m > 0) broken_count_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p, counter_.get());
+      CULSM_CUDA_CHECK(cudaGetLastError());
+      CULSM_CUDA_CHECK(cudaMemcpyAsync(&broken, counter_.get(), sizeof broken, cudaMemcpyDeviceToHost, stream_));
+      const int64_t nf = static_cast<int64_t>(model_.fixed_particles.size());
+      std::vector<real> forces(static_cast<size_t>(3 * nf), 0);
+      if (nf > 0) {
+        reaction_kernel<<<blocks_for(nf), kBlock, 0, stream_>>>(p, fixed_particles_.get(), nf, reaction_.get());
+        CULSM_CUDA_CHECK(cudaGetLastError());
+        CULSM_CUDA_CHECK(cudaMemcpyAsync(forces.data(), reaction_.get(), forces.size() * sizeof(real),
+                                         cudaMemcpyDeviceToHost, stream_));
+      }
+      CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
+      o.broken = static_cast<int64_t>(broken);
+      o.intact = p.m - o.broken;
+      o.reaction.assign(model_.mass.size(), {0, 0, 0});
+      for (int64_t k = 0; k < nf; ++k)  // particle order, as the CPU backend
+        for (int c = 0; c < model_.dim; ++c) o.reaction[model_.type[model_.fixed_particles[k]]][c] += forces[c * nf + k];
+    });
+    return o;
+  }
+
+  void stress(std::array<std::vector<real>, 6>& out) override {
+    const size_t n = static_cast<size_t>(model_.n);
+    stress_.resize(6 * n);
+    dispatch([&](auto p) { stress_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p, stress_.get()); });
+    CULSM_CUDA_CHECK(cudaGetLastError());
+    std::vector<real> all;
+    stress_.download(all, 6 * n);
+    for (int q = 0; q < 6; ++q) out[q].assign(all.begin() + q * n, all.begin() + (q + 1) * n);
+  }
+
+  int64_t first_nonfinite() override {
+    unsigned long long first = ~0ull;
+    CULSM_CUDA_CHECK(cudaMemcpyAsync(counter_.get(), &first, sizeof first, cudaMemcpyHostToDevice, stream_));
+    dispatch([&](auto p) { nonfinite_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p, counter_.get()); });
+    CULSM_CUDA_CHECK(cudaGetLastError());
+    CULSM_CUDA_CHECK(cudaMemcpyAsync(&first, counter_.get(), sizeof first, cudaMemcpyDeviceToHost, stream_));
+    CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
+    return first == ~0ull ? -1 : static_cast<int64_t>(first);
+  }
+
+ private:
+  template <int D>
+  KernelData<D> view() const {
+    KernelData<D> p;
+    p.n = model_.n;
+    p.m = model_.m;
+    p.width = model_.adj.width;
+    for (int c = 0; c < D; ++c) {
+      p.x[c] = x_[c].get();
+      p.v[c] = v_[c].get();
+      p.f[c] = f_[c].get();
+      p.fs[c] = fs_[c].get();
+    }
+    p.type = type_.get();
+    p.mass = mass_.get();
+    p.half_dt_over_m = half_dt_over_m_.get();
+    p.fixed_mask = fixed_mask_.get();
+    p.v_fixed = v_fixed_.get();
+    p.si = si_.get();
+    p.sj = sj_.get();
+    p.k = k_.get();
+    p.r0 = r0_.get();
+    p.code = code_.get();
+    p.entry = entry_.get();
+    p.dt = params_.dt;
+    p.damping = params_.damping;
+    return p;
+  }
+
+  template <typename Fn>
+  void dispatch(Fn&& fn) {
+    if (model_.dim == 2) fn(view<2>());
+    else fn(view<3>());
+  }
+
+  template <int D, typename Term>
+  real block_sum(const KernelData<D>& p, int64_t count, Term term) {
+    if (count == 0) return 0;
+    const int nblocks = static_cast<int>((count + kReduceBlock - 1) / kReduceBlock);
+    partial_sum_kernel<<<nblocks, kReduceBlock, 0, stream_>>>(p, count, term, partial_.get());
+    CULSM_CUDA_CHECK(cudaGetLastError());
+    std::vector<real> partial(static_cast<size_t>(nblocks));
+    CULSM_CUDA_CHECK(cudaMemcpyAsync(partial.data(), partial_.get(), partial.size() * sizeof(real),
+                                     cudaMemcpyDeviceToHost, stream_));
+    CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
+    real total = 0;
+    for (const real v : partial) total += v;  // block order
+    return total;
+  }
+
+  // One batch: initial half step, nsteps - 1 fused steps, a final step; captured once per length.
+  template <int D, int W>
+  void enqueue_batch(const KernelData<D>& p, int64_t nsteps) {
+    initial_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+    for (int64_t s = 0; s < nsteps; ++s) {
+      spring_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p);
+      if (s + 1 < nsteps) particle_kernel<D, W, StepEnd::fused_next_initial><<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+      else particle_kernel<D, W, StepEnd::final_only><<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+    }
+  }
+
+  template <int D>
+  void enqueue_batch_any(const KernelData<D>& p, int64_t nsteps) {
+    switch (p.width) {
+      case 4: enqueue_batch<D, 4>(p, nsteps); break;
+      case 6: enqueue_batch<D, 6>(p, nsteps); break;
+      case 8: enqueue_batch<D, 8>(p, nsteps); break;
+      case 12: enqueue_batch<D, 12>(p, nsteps); break;
+      default: enqueue_batch<D, 0>(p, nsteps); break;
+    }
+  }
+
+  cudaGraphExec_t graph_for(int64_t nsteps) {
+    const auto it = graphs_.find(nsteps);
+    if (it != graphs_.end()) return it->second;
+    cudaGraph_t graph;
+    CULSM_CUDA_CHECK(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeThreadLocal));
+    dispatch([&](auto p) { enqueue_batch_any(p, nsteps); });
+    CULSM_CUDA_CHECK(cudaStreamEndCapture(stream_, &graph));
+    cudaGraphExec_t exec;
+    CULSM_CUDA_CHECK(cudaGraphInstantiate(&exec, graph, 0));
+    CULSM_CUDA_CHECK(cudaGraphDestroy(graph));
+    graphs_.emplace(nsteps, exec);
+    return exec;
+  }
+
+  void clear_graphs() {
+    for (auto& [len, exec] : graphs_) cudaGraphExecDestroy(exec);
+    graphs_.clear();
+  }
+
+  // Refuses a scene that does not fit before allocating anything.
+  void check_fits() const {
+    const size_t n = static_cast<size_t>(model_.n), m = static_cast<size_t>(model_.m) + 1, D = static_cast<size_t>(model_.dim);
+    const size_t bytes = n * (3 * D * sizeof(real) + sizeof(int32_t) + model_.adj.width * sizeof(int32_t)) +
+                         m * (2 * sizeof(int32_t) + (3 + D) * sizeof(real)) + 6 * n * sizeof(real);
+    size_t free_b = 0, total_b = 0;
+    CULSM_CUDA_CHECK(cudaMemGetInfo(&free_b, &total_b));
+    if (bytes > free_b)
+      throw ResourceError("scene needs " + std::to_string(bytes >> 20) + " MiB of GPU memory, " + name_ + " has " +
+                          std::to_string(free_b >> 20) + " MiB free");
+  }
+
+  int device_ = 0;
+  std::string name_;
+  cudaStream_t stream_ = nullptr;
+  FlatModel model_;
+  RunParams params_;
+  bool forces_valid_ = false;
+  std::array<DeviceBuffer<real>, 3> x_, v_, f_, fs_;
+  DeviceBuffer<int32_t> type_, fixed_mask_, si_, sj_, entry_, fixed_particles_;
+  DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, reaction_, stress_, partial_;
+  DeviceBuffer<unsigned long long> counter_;
+  std::map<int64_t, cudaGraphExec_t> graphs_;
+};
+
+}  // namespace
+
+bool cuda_compiled() { return true; }
+
+int cuda_device_count() {
+  int count = 0;
+  if (cudaGetDeviceCount(&count) != cudaSuccess) {
+    cudaGetLastError();  // clear the sticky "no driver" error
+    return 0;
+  }
+  return count;
+}
+
+std::unique_ptr<Backend> make_cuda_backend() { return std::make_unique<CudaBackend>(); }
+
+}  // namespace culsm
