@@ -61,7 +61,7 @@ set(culsm_warnings -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 # (IEEE rounding stays; no -ffast-math).
 target_compile_options(culsm_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno -fno-trapping-math>)
 target_compile_options(culsm_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${culsm_warnings}>
-                                          $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-Wall,-Wextra --expt-relaxed-constexpr>)
+                                          $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-Wall,-Wextra,-Wno-unknown-pragmas>)
 if(CULSM_NATIVE)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native culsm_has_march_native)

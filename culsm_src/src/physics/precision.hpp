@@ -11,7 +11,7 @@
 
 // Complete unrolling of the short loops over components and slots, requested before
 // vectorisation so the CPU compiler sees straight-line code across particles.
-#if defined(__CUDA_ARCH__)
+#if defined(__CUDACC__)  // both nvcc passes; the host pass hides it from gcc (CMakeLists.txt)
 #define CULSM_UNROLL _Pragma("unroll")
 #elif defined(__clang__)
 #define CULSM_UNROLL _Pragma("clang loop unroll(full)")
