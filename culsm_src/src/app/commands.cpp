@@ -173,8 +173,11 @@ void cmd_fix(Session& s, const Args& a, const Where& at) {
   }
   if (s.sys.dim == 2 && pt.fixed[2] && pt.v_fixed[2] != 0) fail(at, "fix: VZ must be 0 or NULL in 2D");
   if (s.sys.dim == 2) pt.fixed[2] = false;
-  s.sys.fix_anchor[t] = -1;
-  if (pt.is_fixed()) {
+  // The displacement thermo reports is measured from where the type was when it was first fixed,
+  // so a loading reversal (a second `fix` of the same type) does not reset it.
+  if (!pt.is_fixed()) {
+    s.sys.fix_anchor[t] = -1;
+  } else if (s.sys.fix_anchor[t] < 0) {
     const auto it = std::find(s.sys.type.begin(), s.sys.type.end(), t);
     if (it == s.sys.type.end()) fail(at, "fix: there are no particles of type " + a[0]);
     const int64_t anchor = it - s.sys.type.begin();

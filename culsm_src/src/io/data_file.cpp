@@ -120,7 +120,7 @@ System read_data_file(const std::string& path) {
   std::array<std::vector<real>, 3> pos, vel;
   std::vector<int64_t> vel_ids;
   std::vector<std::array<int64_t, 3>> bonds;  // type, id_i, id_j
-  std::vector<long> bond_lines;
+  std::vector<long> bond_lines, atom_lines, vel_lines;
   bool seen[4] = {false, false, false, false};
 
   while (li < lines.size()) {
@@ -189,6 +189,7 @@ System read_data_file(const std::string& path) {
           const int64_t t = parse_int(row[cols - 4], rw, "atom type");
           if (t < 1 || t > h.ntypes) fail(rw, "atom type " + row[cols - 4] + " is out of range 1.." + std::to_string(h.ntypes));
           ids.push_back(id);
+          atom_lines.push_back(rw.line);
           types.push_back(static_cast<int32_t>(t));
           for (int d = 0; d < 3; ++d) pos[d].push_back(parse_real(row[cols - 3 + d], rw, "coordinate"));
           break;
@@ -196,6 +197,7 @@ System read_data_file(const std::string& path) {
         case Section::velocities: {
           if (row.size() != 4) fail(rw, "Velocities line needs 'id vx vy vz'");
           vel_ids.push_back(parse_int(row[0], rw, "atom id"));
+          vel_lines.push_back(rw.line);
           for (int d = 0; d < 3; ++d) vel[d].push_back(parse_real(row[1 + d], rw, "velocity"));
           break;
         }
@@ -236,7 +238,8 @@ System read_data_file(const std::string& path) {
     sys.type[k] = types[o];
     for (int d = 0; d < 3; ++d) sys.x[d][k] = pos[d][o];
     if (k > 0 && sys.id[k] == sys.id[k - 1])
-      throw InputError(path + ": atom id " + std::to_string(sys.id[k]) + " appears twice in 'Atoms'");
+      fail({path, std::max(atom_lines[o], atom_lines[order[k - 1]])},
+           "atom id " + std::to_string(sys.id[k]) + " appears twice in 'Atoms'");
   }
   std::unordered_map<int64_t, int32_t> index_of;
   index_of.reserve(n * 2);
@@ -244,7 +247,7 @@ System read_data_file(const std::string& path) {
   for (size_t r = 0; r < vel_ids.size(); ++r) {
     const auto it = index_of.find(vel_ids[r]);
     if (it == index_of.end())
-      throw InputError(path + ": 'Velocities' names atom id " + std::to_string(vel_ids[r]) + ", which is not in 'Atoms'");
+      fail({path, vel_lines[r]}, "'Velocities' names atom id " + std::to_string(vel_ids[r]) + ", which is not in 'Atoms'");
     for (int d = 0; d < 3; ++d) sys.v[d][it->second] = vel[d][r];
   }
   sys.si.reserve(bonds.size());

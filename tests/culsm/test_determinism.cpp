@@ -1,0 +1,84 @@
+// Results do not depend on the thread count or on how a run is split by checkpoints: forces are
+// gathered per particle in a fixed order and reductions use a fixed tree, with no atomics.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "scenes.hpp"
+#include "support.hpp"
+
+using namespace culsm;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Thermo without its provenance line (which names the thread count).
+std::string thermo_rows(const std::string& path) {
+  const std::string text = test::read_file(path);
+  return text.substr(text.find('\n') + 1);
+}
+
+// Springs break from about step 300 on (RC = 1.05 a, pulled at 0.05 a per unit time), so the
+// comparison covers the break decisions as well as the elastic phase.
+const char* kSpring = "leb 1 1 1.05";
+
+}  // namespace
+
+TEST(Determinism, ThreadCountDoesNotChangeAnyByte) {
+  const std::string dir = test::scratch_dir("det_threads");
+  std::string first_thermo;
+  std::vector<std::string> first_dumps;
+  for (const int threads : {1, 2, 3}) {
+    const std::string out = dir + "/t" + std::to_string(threads);
+    fs::create_directories(out);
+    test::run_script(test::pulled_lattice(dir, out, 41, 23, kSpring, 0.05) + "run 0.1 2000\n", BackendChoice::cpu,
+                     threads);
+    std::vector<std::string> dumps;
+    for (int step = 0; step <= 2000; step += 250) dumps.push_back(test::read_file(out + "/d." + std::to_string(step)));
+    if (threads == 1) {
+      first_thermo = thermo_rows(out + "/thermo.csv");
+      first_dumps = dumps;
+      // The scene must actually break, or the test would not cover the breaking rule.
+      const auto th = test::read_thermo(out + "/thermo.csv");
+      ASSERT_GT(th.at("broken").back(), 10.0);
+      continue;
+    }
+    EXPECT_EQ(thermo_rows(out + "/thermo.csv"), first_thermo) << threads << " threads";
+    for (size_t k = 0; k < dumps.size(); ++k) EXPECT_EQ(dumps[k], first_dumps[k]) << threads << " threads, dump " << k;
+  }
+}
+
+TEST(Determinism, ResumedRunIsBitwiseIdentical) {
+  const std::string dir = test::scratch_dir("det_restart");
+  const std::string full = dir + "/full", resumed = dir + "/resumed";
+  fs::create_directories(full);
+  fs::create_directories(resumed);
+  test::run_script(test::pulled_lattice(dir, full, 41, 23, kSpring, 0.05) + "restart " + full +
+                   "/ck.%d 500\nrun 0.1 2000\n");
+  // Resume from the checkpoint at step 1000, after the first breaks, and run to the same end.
+  ASSERT_TRUE(fs::exists(full + "/ck.1000"));
+  test::run_script("read_restart " + full + "/ck.1000\nthermo 50 " + resumed + "/thermo.csv\ndump " + resumed +
+                   "/d.%d 250 id type x y vx vy sxx syy sxy\nrun 0.1 2000 upto\n");
+  for (int step = 1000; step <= 2000; step += 250) {
+    const std::string name = "/d." + std::to_string(step);
+    EXPECT_EQ(test::read_file(resumed + name), test::read_file(full + name)) << "dump at step " << step;
+  }
+  // The resumed thermo rows equal the tail of the uninterrupted run's.
+  const std::string all = thermo_rows(full + "/thermo.csv"), tail = thermo_rows(resumed + "/thermo.csv");
+  const std::string tail_rows = tail.substr(tail.find('\n') + 1);  // without the header
+  ASSERT_FALSE(tail_rows.empty());
+  EXPECT_EQ(all.substr(all.size() - tail_rows.size()), tail_rows);
+  EXPECT_EQ(tail_rows.substr(0, 5), "1000,");
+}
+
+TEST(Determinism, SplitRunsEqualOneRun) {
+  // `run 0.1 700` + `run 0.1 1300` is the same trajectory as `run 0.1 2000` (time bookkeeping,
+  // forces carried over, no re-evaluation that could change a break decision).
+  const std::string dir = test::scratch_dir("det_split");
+  const std::string one = dir + "/one", two = dir + "/two";
+  fs::create_directories(one);
+  fs::create_directories(two);
+  test::run_script(test::pulled_lattice(dir, one, 41, 23, kSpring, 0.05) + "run 0.1 2000\n");
+  test::run_script(test::pulled_lattice(dir, two, 41, 23, kSpring, 0.05) + "run 0.1 700\nrun 0.1 1300\n");
+  EXPECT_EQ(test::read_file(two + "/d.2000"), test::read_file(one + "/d.2000"));
+}

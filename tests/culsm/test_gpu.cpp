@@ -1,0 +1,95 @@
+// The CUDA backend against the CPU backend. Skipped where no GPU is present (CI); run on the GPU
+// machine by bench/gpu_check.sh, which records the output in bench/RESULTS.md.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "backend/backend.hpp"
+#include "scenes.hpp"
+#include "support.hpp"
+
+using namespace culsm;
+namespace fs = std::filesystem;
+
+namespace {
+
+bool have_gpu() { return cuda_compiled() && cuda_device_count() > 0; }
+
+// The numeric columns of a dump's atom rows.
+std::vector<std::vector<double>> atom_rows(const std::string& path) {
+  std::istringstream in(test::read_file(path));
+  std::string line;
+  while (std::getline(in, line) && line.rfind("ITEM: ATOMS", 0) != 0) {
+  }
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::vector<double> row;
+    for (double v; ls >> v;) row.push_back(v);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST(Gpu, MatchesCpuBeforeAnyBreak) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // RC far beyond reach: 1000 elastic steps with random-looking wave fronts from the clamps.
+  const std::string dir = test::scratch_dir("gpu_vs_cpu");
+  for (const char* b : {"cpu", "gpu"}) fs::create_directories(dir + "/" + b);
+  const std::string cpu = dir + "/cpu", gpu = dir + "/gpu";
+  test::run_script(test::pulled_lattice(dir, cpu, 61, 41, "leb 1 1 2", 0.05) + "run 0.1 1000\n", BackendChoice::cpu);
+  test::run_script(test::pulled_lattice(dir, gpu, 61, 41, "leb 1 1 2", 0.05) + "run 0.1 1000\n", BackendChoice::cuda);
+  const auto c = atom_rows(cpu + "/d.1000"), g = atom_rows(gpu + "/d.1000");
+  ASSERT_EQ(c.size(), g.size());
+  // Positions relative to the specimen size (columns: id type x y vx vy sxx syy sxy). The two
+  // backends differ only in fused multiply-adds and reduction trees: round-off, ~1e-15.
+  double scale = 0, worst = 0;
+  for (const auto& row : c) scale = std::max({scale, std::abs(row[2]), std::abs(row[3])});
+  for (size_t k = 0; k < c.size(); ++k)
+    for (int col : {2, 3}) worst = std::max(worst, std::abs(c[k][col] - g[k][col]));
+  std::printf("gpu vs cpu: max |dx| / max |x| = %.3e\n", worst / scale);
+  EXPECT_LT(worst / scale, 1e-12);
+  const auto tc = test::read_thermo(cpu + "/thermo.csv"), tg = test::read_thermo(gpu + "/thermo.csv");
+  for (size_t r = 0; r < tc.at("pe").size(); ++r) {
+    EXPECT_NEAR(tg.at("pe")[r], tc.at("pe")[r], 1e-12 * std::abs(tc.at("pe")[r]) + 1e-300) << "row " << r;
+    EXPECT_EQ(tg.at("broken")[r], 0.0);
+  }
+}
+
+TEST(Gpu, RepeatedRunsAreBitwiseIdentical) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // With breaking: the break decisions and the fixed-tree reductions must repeat exactly.
+  const std::string dir = test::scratch_dir("gpu_repeat");
+  for (const char* b : {"a", "b"}) fs::create_directories(dir + "/" + b);
+  for (const char* b : {"a", "b"})
+    test::run_script(test::pulled_lattice(dir, dir + "/" + b, 41, 23, "leb 1 1 1.05", 0.05) + "run 0.1 2000\n",
+                     BackendChoice::cuda);
+  for (int step = 0; step <= 2000; step += 250) {
+    const std::string name = "/d." + std::to_string(step);
+    EXPECT_EQ(test::read_file(dir + "/a" + name), test::read_file(dir + "/b" + name)) << "step " << step;
+  }
+  EXPECT_EQ(test::read_file(dir + "/a/thermo.csv"), test::read_file(dir + "/b/thermo.csv"));
+  EXPECT_GT(test::read_thermo(dir + "/a/thermo.csv").at("broken").back(), 10.0);
+}
+
+TEST(Gpu, BreaksLikeTheCpu) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // Through fracture the trajectories may part at round-off, but the first break and the broken
+  // count at the end of a short run should agree.
+  const std::string dir = test::scratch_dir("gpu_breaks");
+  for (const char* b : {"cpu", "gpu"}) fs::create_directories(dir + "/" + b);
+  test::run_script(test::pulled_lattice(dir, dir + "/cpu", 41, 23, "leb 1 1 1.05", 0.05) + "run 0.1 2000\n",
+                   BackendChoice::cpu);
+  test::run_script(test::pulled_lattice(dir, dir + "/gpu", 41, 23, "leb 1 1 1.05", 0.05) + "run 0.1 2000\n",
+                   BackendChoice::cuda);
+  const auto tc = test::read_thermo(dir + "/cpu/thermo.csv"), tg = test::read_thermo(dir + "/gpu/thermo.csv");
+  size_t first_c = 0, first_g = 0;
+  while (tc.at("broken")[first_c] == 0) ++first_c;
+  while (tg.at("broken")[first_g] == 0) ++first_g;
+  EXPECT_EQ(first_c, first_g);
+  EXPECT_EQ(tc.at("broken")[first_c], tg.at("broken")[first_g]);
+}

@@ -1,0 +1,111 @@
+// Data files, dumps and checkpoints: what LAMMPS users write must load, what culsm writes must
+// load back exactly, and a malformed file fails at its line. (The full malformed-input corpus
+// runs against the sanitizer build from tests/culsm/test_malformed.py.)
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <sstream>
+
+#include "io/data_file.hpp"
+#include "io/errors.hpp"
+#include "model/create_bonds.hpp"
+#include "support.hpp"
+
+using namespace culsm;
+
+TEST(DataFile, ReadsAtomicStyleNonContiguousIdsAndSectionsInAnyOrder) {
+  const std::string dir = test::scratch_dir("io_atomic");
+  test::write_file(dir + "/a.data",
+                   "title line\n\n3 atoms   # counts\n2 atom types\n\n0 30 xlo xhi\n0 10 ylo yhi\n-1 1 zlo zhi\n\n"
+                   "Velocities\n\n30 0.5 0 0\n7 0 -0.25 0\n12 0 0 0\n\n"
+                   "Atoms # atomic\n\n30 2 20.0 1 0\n7 1 0 0 0 # first\n12 1 10 0.5 0\n\nMasses\n\n1 1.5\n2 2\n");
+  const System sys = read_data_file(dir + "/a.data");
+  ASSERT_EQ(sys.n(), 3);
+  EXPECT_EQ(sys.id, (std::vector<int64_t>{7, 12, 30}));  // sorted by id
+  EXPECT_EQ(sys.type, (std::vector<int32_t>{1, 1, 2}));
+  EXPECT_EQ(sys.x[0][2], 20.0);
+  EXPECT_EQ(sys.x[1][1], 0.5);
+  EXPECT_EQ(sys.v[1][0], -0.25);  // id 7's vy
+  EXPECT_EQ(sys.v[0][2], 0.5);
+  EXPECT_EQ(sys.ptypes[1].mass, 1.5);
+  EXPECT_EQ(sys.dim, 2);  // every z equal
+  EXPECT_EQ(sys.m(), 0);
+}
+
+TEST(DataFile, BondStyleWithImageFlagsAndThreeDimensions) {
+  const std::string dir = test::scratch_dir("io_bond");
+  test::write_file(dir + "/b.data",
+                   "t\n\n2 atoms\n1 bonds\n1 atom types\n1 bond types\n\n0 30 xlo xhi\n0 10 ylo yhi\n-1 1 zlo zhi\n\n"
+                   "Masses\n\n1 1\n\nAtoms\n\n1 1 1 0 0 0 0 0 0\n2 1 1 1 0 0.5 0 0 0\n\nBonds\n\n1 1 2 1\n");
+  const System sys = read_data_file(dir + "/b.data");
+  EXPECT_EQ(sys.dim, 3);  // z differs
+  ASSERT_EQ(sys.m(), 1);
+  EXPECT_EQ(sys.id[sys.si[0]], 2);  // file order of the ends is kept
+  EXPECT_EQ(sys.id[sys.sj[0]], 1);
+}
+
+TEST(DataFile, WriteDataRoundTripsExactly) {
+  const std::string dir = test::scratch_dir("io_roundtrip");
+  auto lat = test::triangular_lattice(7, 5, 1.0 / 3.0, 1);  // spacing 1/3: not exact in decimal
+  test::write_lattice(lat, dir + "/lat.data");
+  test::run_script("read_data " + dir + "/lat.data\nbond 1 leb 1 0.33333333333333331 1\nfix 2 0 0 0\n"
+                   "fix 3 0.01 0 0\nrun 0.1 37\nwrite_data " + dir + "/out.data\n");
+  const Session s = test::run_script("read_data " + dir + "/out.data\nbond 1 leb 1 0.33333333333333331 1\n"
+                                     "write_data " + dir + "/again.data\n");
+  EXPECT_EQ(test::read_file(dir + "/again.data").substr(test::read_file(dir + "/again.data").find('\n')),
+            test::read_file(dir + "/out.data").substr(test::read_file(dir + "/out.data").find('\n')));
+  const System a = read_data_file(dir + "/out.data");
+  EXPECT_EQ(a.n(), static_cast<int64_t>(lat.x.size()));
+  EXPECT_EQ(a.m(), static_cast<int64_t>(lat.springs.size()));
+  EXPECT_NE(a.v[0][a.n() - 1], 0.0);  // velocities are written
+}
+
+TEST(DataFile, ErrorsNameFileAndLine) {
+  const std::string dir = test::scratch_dir("io_errors");
+  const std::string path = dir + "/bad.data";
+  test::write_file(path, "t\n\n2 atoms\n1 bonds\n1 atom types\n1 bond types\n\n0 30 xlo xhi\n0 10 ylo yhi\n"
+                         "-1 1 zlo zhi\n\nMasses\n\n1 1\n\nAtoms # bond\n\n1 1 1 0 0 0\n2 1 1 1 0 0\n\n"
+                         "Bonds\n\n1 1 1 3\n");
+  try {
+    read_data_file(path);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ":23: bond to missing atom id 3") << e.what();
+    EXPECT_EQ(e.code(), kExitInput);
+  }
+}
+
+TEST(CreateBonds, FindsExactlyTheLatticeNeighbours) {
+  const std::string dir = test::scratch_dir("io_create_bonds");
+  auto lat = test::triangular_lattice(30, 20, 1, 2);
+  const size_t topology = lat.springs.size();
+  lat.springs.clear();
+  test::write_lattice(lat, dir + "/lat.data", 3, 1);
+  System sys = read_data_file(dir + "/lat.data");
+  for (int ti = 1; ti <= 3; ++ti)
+    for (int tj = ti; tj <= 3; ++tj) create_bonds(sys, ti, tj, 1, 0.9, 1.1);
+  EXPECT_EQ(sys.m(), static_cast<int64_t>(topology));
+  // A second pass adds nothing: existing pairs are skipped.
+  create_bonds(sys, 1, 1, 1, 0.9, 1.1);
+  EXPECT_EQ(sys.m(), static_cast<int64_t>(topology));
+}
+
+TEST(Dump, LammpsTextFormatSortedById) {
+  const std::string dir = test::scratch_dir("io_dump");
+  test::write_lattice(test::triangular_lattice(4, 3, 1, 1), dir + "/lat.data");
+  test::run_script("read_data " + dir + "/lat.data\nbond 1 leb 1 1 2\ndump " + dir + "/d.%d 5 id x y sxx\nrun 0.1 5\n");
+  const std::string text = test::read_file(dir + "/d.5");
+  EXPECT_EQ(text.rfind("ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n12\nITEM: BOX BOUNDS ss ss pp\n", 0), 0u) << text;
+  const size_t rows = text.find("ITEM: ATOMS id x y sxx\n");
+  ASSERT_NE(rows, std::string::npos) << text;
+  std::istringstream in(text.substr(rows + 23));
+  std::string line;
+  for (int64_t id = 1; std::getline(in, line); ++id) {
+    std::istringstream ls(line);
+    int64_t got;
+    double x, y, sxx;
+    ASSERT_TRUE(ls >> got >> x >> y >> sxx) << line;
+    EXPECT_EQ(got, id);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir + "/d.0"));
+}
