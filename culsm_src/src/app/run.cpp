@@ -71,11 +71,12 @@ class Events {
   // Writes whatever is due at the current step. Returns true when the halt condition is met.
   bool handle(bool run_end) {
     System& sys = s_.sys;
-    const int64_t bad = s_.backend->first_nonfinite();
+    const int64_t bad = s_.backend->first_unstable();
     if (bad >= 0) {
       s_.backend->fetch(sys);
       throw UnstableError("step " + std::to_string(sys.step) + ": particle id " + std::to_string(sys.id[bad]) +
-                          " has a non-finite position or velocity (time step too large or an unstable scene)");
+                          " has a non-finite position or velocity, or moved more than the longest spring cutoff in one"
+                          " step: the run is unstable (time step too large?)");
     }
     bool fetched = false;
     auto fetch = [&] {

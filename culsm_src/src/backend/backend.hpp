@@ -43,8 +43,9 @@ class Backend {
   virtual Observation observe() = 0;
   // Per-particle virial (physics/virial.hpp), Voigt order, in System particle order.
   virtual void stress(std::array<std::vector<real>, 6>& out) = 0;
-  // Index of the first particle with a non-finite position or velocity, or -1.
-  virtual int64_t first_nonfinite() = 0;
+  // Index of the first particle with a non-finite position or velocity, or one moving faster than
+  // the longest spring cutoff per step (FlatModel::runaway_v2); -1 when there is none.
+  virtual int64_t first_unstable() = 0;
 };
 
 std::unique_ptr<Backend> make_cpu_backend(int threads);

@@ -91,7 +91,7 @@ class CpuBackend final : public Backend {
     });
   }
 
-  int64_t first_nonfinite() override {
+  int64_t first_unstable() override {
     int64_t first = model_.n;
     dispatch([&](auto p) {
 #pragma omp parallel for schedule(static) reduction(min : first) num_threads(threads_)
@@ -127,6 +127,7 @@ class CpuBackend final : public Backend {
     p.entry = model_.adj.entry.data();
     p.dt = params_.dt;
     p.damping = params_.damping;
+    p.runaway_v2 = model_.runaway_v2;
     return p;
   }
 

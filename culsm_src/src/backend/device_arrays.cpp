@@ -1,6 +1,7 @@
 #include "backend/device_arrays.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 namespace culsm {
@@ -43,6 +44,7 @@ FlatModel flatten(const System& sys) {
   fm.k.push_back(0);
   fm.r0.push_back(0);
   fm.code.push_back(0);
+  for (int64_t s = 0; s < fm.m; ++s) fm.max_cutoff = std::max(fm.max_cutoff, std::sqrt(std::fabs(fm.code[s])));
   for (int64_t i = 0; i < sys.n(); ++i)
     if (fm.fixed_mask[sys.type[i]] != 0) fm.fixed_particles.push_back(static_cast<int32_t>(i));
   return fm;
@@ -56,6 +58,8 @@ void FlatModel::unpermute_codes(const std::vector<real>& flat, std::vector<real>
 void set_time_step(FlatModel& model, real dt) {
   for (size_t t = 1; t < model.mass.size(); ++t)
     model.half_dt_over_m[t] = model.mass[t] > 0 ? real(0.5) * dt / model.mass[t] : real(0);
+  const real v = model.max_cutoff / dt;
+  model.runaway_v2 = model.max_cutoff > 0 ? v * v : INFINITY;
 }
 
 }  // namespace culsm

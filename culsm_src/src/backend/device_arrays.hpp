@@ -2,6 +2,7 @@
 // spring arrays. Built once per load() from the System, shared by the CPU and CUDA backends.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -24,6 +25,12 @@ struct FlatModel {
   // (the file order, e.g. all horizontal springs and then all others, defeats the caches).
   // order[k] is the System index of flat spring k.
   std::vector<int64_t> order;
+  // Blow-up detection: a particle that moves farther than the longest spring cutoff in one step
+  // has left every regime the integrator resolves (a stable run moves ~omega dt * amplitude per
+  // step, amplitude < RC), and the springs it passed can no longer break or hold it, so the state
+  // would stay finite while being garbage. runaway_v2 = (max RC / dt)^2; infinite without springs.
+  real max_cutoff = 0;
+  real runaway_v2 = INFINITY;
 
   // Cutoff codes back in System order.
   void unpermute_codes(const std::vector<real>& flat, std::vector<real>& out) const;

@@ -50,6 +50,7 @@ struct KernelData {
   const int32_t* entry = nullptr;  // adjacency, slot-major (model/topology.hpp)
   real dt = 0;
   real damping = 0;
+  real runaway_v2 = INFINITY;  // squared speed that flags a blow-up (FlatModel::runaway_v2)
 };
 
 // Spring pass body: force of spring s and the breaking rule.
@@ -200,9 +201,13 @@ CULSM_HD void stress_body(const KernelData<D>& p, int64_t i, real out[6]) {
 template <int D>
 CULSM_HD bool finite_body(const KernelData<D>& p, int64_t i) {
   bool ok = true;
+  real v2 = 0;
   CULSM_UNROLL
-  for (int c = 0; c < D; ++c) ok = ok && is_finite(p.x[c][i]) && is_finite(p.v[c][i]);
-  return ok;
+  for (int c = 0; c < D; ++c) {
+    ok = ok && is_finite(p.x[c][i]) && is_finite(p.v[c][i]);
+    v2 += p.v[c][i] * p.v[c][i];
+  }
+  return ok && v2 <= p.runaway_v2;  // also false for NaN
 }
 
 }  // namespace culsm

@@ -20,7 +20,7 @@ constexpr size_t kBufferBytes = 1 << 20;
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
   tmp_ = path_ + ".tmp-" + std::to_string(static_cast<long>(::getpid()));
   fp_ = std::fopen(tmp_.c_str(), "wb");
-  if (!fp_) io_fail("cannot create", tmp_, errno);
+  if (!fp_) io_fail("cannot create", path_, errno);
   buf_.reserve(kBufferBytes + 4096);
 }
 
@@ -31,7 +31,7 @@ AtomicFile::~AtomicFile() {
 
 void AtomicFile::drain() {
   if (buf_.empty()) return;
-  if (std::fwrite(buf_.data(), 1, buf_.size(), fp_) != buf_.size()) io_fail("write failed", tmp_, errno);
+  if (std::fwrite(buf_.data(), 1, buf_.size(), fp_) != buf_.size()) io_fail("write failed", path_, errno);
   buf_.clear();
 }
 
@@ -61,19 +61,19 @@ AtomicFile& AtomicFile::operator<<(int64_t v) {
 
 void AtomicFile::write_bytes(const void* data, size_t bytes) {
   drain();
-  if (bytes > 0 && std::fwrite(data, 1, bytes, fp_) != bytes) io_fail("write failed", tmp_, errno);
+  if (bytes > 0 && std::fwrite(data, 1, bytes, fp_) != bytes) io_fail("write failed", path_, errno);
 }
 
 void AtomicFile::flush() {
   drain();
-  if (std::fflush(fp_) != 0) io_fail("write failed", tmp_, errno);
+  if (std::fflush(fp_) != 0) io_fail("write failed", path_, errno);
 }
 
 void AtomicFile::commit() {
   flush();
   const int rc = std::fclose(fp_);
   fp_ = nullptr;
-  if (rc != 0) io_fail("write failed", tmp_, errno);
+  if (rc != 0) io_fail("write failed", path_, errno);
   if (std::rename(tmp_.c_str(), path_.c_str()) != 0) io_fail("cannot rename to final name", path_, errno);
   committed_ = true;
 }

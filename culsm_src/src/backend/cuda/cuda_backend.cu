@@ -273,7 +273,7 @@ class CudaBackend final : public Backend {
     for (int q = 0; q < 6; ++q) out[q].assign(all.begin() + q * n, all.begin() + (q + 1) * n);
   }
 
-  int64_t first_nonfinite() override {
+  int64_t first_unstable() override {
     unsigned long long first = ~0ull;
     CULSM_CUDA_CHECK(cudaMemcpyAsync(counter_.get(), &first, sizeof first, cudaMemcpyHostToDevice, stream_));
     dispatch([&](auto p) { nonfinite_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p, counter_.get()); });
@@ -309,6 +309,7 @@ class CudaBackend final : public Backend {
     p.entry = entry_.get();
     p.dt = params_.dt;
     p.damping = params_.damping;
+    p.runaway_v2 = model_.runaway_v2;
     return p;
   }
 
