@@ -1,0 +1,52 @@
+# Set-up, build and test entry points. `make run` and `make test` do everything on a fresh machine
+# with Python 3.11, a C++17 compiler and CMake; CUDA is used when nvcc is found.
+PYTHON ?= python3.11
+VENV   := .venv
+BIN    := $(VENV)/bin
+JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
+CULSM_CUDA ?= AUTO
+CORES  ?= 2
+CMAKE_FLAGS ?=
+
+.PHONY: all setup engine engine-asan run test test-engine test-python test-corpus bench clean
+
+all: engine
+
+setup: $(VENV)/.installed
+
+# Pinned versions: requirements/constraints.txt is what the tests ran with.
+$(VENV)/.installed: pyproject.toml requirements/constraints.txt
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -c requirements/constraints.txt -e ".[test]"
+	touch $@
+
+engine:
+	cmake -S . -B build -DCULSM_CUDA=$(CULSM_CUDA) $(CMAKE_FLAGS)
+	cmake --build build -j$(JOBS)
+
+# The engine and its unit tests under AddressSanitizer and UBSan (CPU only).
+engine-asan:
+	cmake -S . -B build-asan -DCULSM_CUDA=OFF -DCULSM_SANITIZE=address,undefined -DCMAKE_BUILD_TYPE=RelWithDebInfo
+	cmake --build build-asan -j$(JOBS)
+
+run: setup engine
+	$(BIN)/snakemake --cores $(CORES) --configfile config/config.yaml
+
+test: setup engine engine-asan test-engine test-corpus test-python
+
+test-engine:
+	ctest --test-dir build --output-on-failure -j$(JOBS)
+	ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j$(JOBS)
+
+test-corpus:
+	CULSM_BIN=build-asan/bin/culsm $(BIN)/pytest -q tests/culsm
+
+test-python:
+	CULSM_BIN=build/bin/culsm $(BIN)/pytest -q tests
+
+bench: setup engine
+	$(BIN)/python bench/bench_cpu.py
+
+clean:
+	rm -rf build build-asan
