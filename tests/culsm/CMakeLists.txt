@@ -1,4 +1,15 @@
-find_package(GTest REQUIRED)
+# GoogleTest: the installed package, else its sources (GTEST_SOURCE_DIR, e.g. /usr/src/googletest,
+# for machines that have the sources but no built library).
+find_package(GTest QUIET)
+if(NOT GTest_FOUND)
+  set(GTEST_SOURCE_DIR "/usr/src/googletest" CACHE PATH "GoogleTest sources, used when no GTest package is found")
+  if(NOT EXISTS ${GTEST_SOURCE_DIR}/CMakeLists.txt)
+    message(FATAL_ERROR "GoogleTest not found: install it, set GTEST_SOURCE_DIR, or configure with -DBUILD_TESTING=OFF")
+  endif()
+  set(INSTALL_GTEST OFF CACHE BOOL "" FORCE)
+  set(BUILD_GMOCK OFF CACHE BOOL "" FORCE)
+  add_subdirectory(${GTEST_SOURCE_DIR} ${CMAKE_BINARY_DIR}/googletest EXCLUDE_FROM_ALL)
+endif()
 
 add_executable(culsm_tests
   support.cpp

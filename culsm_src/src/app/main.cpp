@@ -100,8 +100,6 @@ int main(int argc, char** argv) {
       name = session.options.script;
     }
     culsm::execute_script(session, lines, name);
-    if (session.backend && !session.options.quiet)
-      std::printf("culsm: backend %s\n", session.backend->describe().c_str());
   } catch (const culsm::Error& e) {
     std::fflush(stdout);
     std::fprintf(stderr, "culsm: error: %s\n", e.what());

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
@@ -157,18 +158,18 @@ void run_command(Session& s, real dt, int64_t nsteps, bool upto, const Where& at
   if (dt > est.dt_max)
     std::fprintf(stderr, "culsm: warning: %s:%ld: DT %g exceeds the stability estimate 2/omega_max = %g\n",
                  at.file.c_str(), at.line, dt, est.dt_max);
-  if (!s.backend) {
-    s.backend = choose_backend(s.options);
-    s.provenance = std::string("culsm ") + CULSM_VERSION + " commit " + CULSM_GIT_COMMIT + " backend " +
-                   s.backend->describe() + " precision float64";
-  }
+  if (!s.backend) s.backend = choose_backend(s.options);
   if (!s.backend_current) {
     s.backend->load(sys);
     s.backend_current = true;
+    s.provenance = std::string("culsm ") + CULSM_VERSION + " commit " + CULSM_GIT_COMMIT + " backend " +
+                   s.backend->describe() + " precision float64";
   }
   s.backend->setup({dt, sys.damping});
 
   Events events(s);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int64_t first = sys.step;
   Progress progress(s.options.progress || (::isatty(2) && !s.options.quiet), sys.step, end);
   bool halted = events.handle(sys.step == end);
   while (sys.step < end && !halted) {
@@ -180,6 +181,14 @@ void run_command(Session& s, real dt, int64_t nsteps, bool upto, const Where& at
   }
   progress.finish(sys.step);
   s.backend->fetch(sys);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!s.options.quiet) {
+    // As LAMMPS' "Loop time": the whole loop, outputs included.
+    const double steps = static_cast<double>(sys.step - first);
+    std::printf("Loop time of %.6g s on %s for %lld steps with %lld particles: %.4g particle-steps/s\n", seconds,
+                s.backend->describe().c_str(), static_cast<long long>(sys.step - first),
+                static_cast<long long>(sys.n()), seconds > 0 ? steps * static_cast<double>(sys.n()) / seconds : 0.0);
+  }
   if (halted && !s.options.quiet)
     std::printf("halt: load fell below %g of its peak at step %lld\n", s.halt.fraction, static_cast<long long>(sys.step));
 }

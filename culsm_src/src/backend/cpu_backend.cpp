@@ -35,12 +35,20 @@ real block_sum(int64_t count, int threads, Term term) {
 
 class CpuBackend final : public Backend {
  public:
-  explicit CpuBackend(int threads) : threads_(threads > 0 ? threads : omp_get_max_threads()) {}
+  // threads = 0: as many as pay off. A step costs ~10 ns per particle and a parallel region's
+  // barriers ~1-5 us (much more when the cores are shared), so small scenes get fewer threads;
+  // the results do not depend on the count.
+  explicit CpuBackend(int threads) : requested_(threads), threads_(threads > 0 ? threads : omp_get_max_threads()) {}
 
   std::string describe() const override { return "cpu threads " + std::to_string(threads_); }
 
   void load(const System& sys) override {
     model_ = flatten(sys);
+    if (requested_ <= 0) {
+      constexpr int64_t kParticlesPerThread = 2048;
+      const int64_t useful = std::max<int64_t>(1, model_.n / kParticlesPerThread);
+      threads_ = static_cast<int>(std::min<int64_t>(useful, omp_get_max_threads()));
+    }
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
       x_[c] = sys.x[c];
       v_[c] = sys.v[c];
@@ -216,6 +224,7 @@ class CpuBackend final : public Backend {
     }
   }
 
+  int requested_;
   int threads_;
   FlatModel model_;
   RunParams params_;
