@@ -10,6 +10,9 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 add_subdirectory(culsm_src)
+if(CULSM_HAVE_CUDA)
+  add_subdirectory(bench/gpu)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

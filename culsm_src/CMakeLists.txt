@@ -19,6 +19,7 @@ if(CULSM_CUDA STREQUAL "ON" OR CULSM_CUDA STREQUAL "AUTO")
   endif()
 endif()
 message(STATUS "CuLSM CUDA backend: ${culsm_use_cuda}")
+set(CULSM_HAVE_CUDA ${culsm_use_cuda} PARENT_SCOPE)
 
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
                 OUTPUT_VARIABLE CULSM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)

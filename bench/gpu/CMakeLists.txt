@@ -1,0 +1,5 @@
+# GPU benchmark baselines (built only with the CUDA backend).
+enable_language(CUDA)
+add_executable(culsm_paper_scheme paper_scheme.cu)
+target_link_libraries(culsm_paper_scheme PRIVATE culsm_core)
+set_target_properties(culsm_paper_scheme PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

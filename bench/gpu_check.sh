@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# On the GPU machine (device tool): build CuLSM with CUDA for sm_90, run the engine's whole test
+# suite including the GPU tests, the malformed-input corpus on the CUDA build, and a throughput
+# sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
+#   usage: bench/gpu_check.sh   (GoogleTest sources in .gtest/ when the machine has none)
+set -uo pipefail
+OUT=${OUT:-/tmp/gpu-check}
+mkdir -p "$OUT"
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+{
+  nvidia-smi --query-gpu=name,memory.total,memory.free,driver_version,clocks.max.sm --format=csv
+  nvcc --version | tail -1
+  git rev-parse --short=12 HEAD 2>/dev/null || true
+} | tee "$OUT/machine.txt"
+
+gtest_src=/usr/src/googletest
+[ -f .gtest/CMakeLists.txt ] && gtest_src=$PWD/.gtest
+cmake -S . -B build-gpu -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
+  >"$OUT/build.log" 2>&1 && cmake --build build-gpu -j"$(nproc)" >>"$OUT/build.log" 2>&1 \
+  || { tail -40 "$OUT/build.log"; exit 1; }
+
+echo "== engine tests (GPU tests included)"
+build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|tests ran"
+echo "== malformed corpus on the CUDA build (auto backend = cuda)"
+CULSM_BIN=build-gpu/bin/culsm python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee "$OUT/corpus.log"
+
+echo "== device-to-device copy bandwidth (bytes read + written)"
+python3 - <<'PY' 2>&1 | tee "$OUT/copy.txt"
+import torch
+n = 1 << 28  # 2 GiB of float64
+a = torch.empty(n, dtype=torch.float64, device="cuda").uniform_()
+b = torch.empty_like(a)
+for _ in range(3): b.copy_(a)
+torch.cuda.synchronize()
+s, e = torch.cuda.Event(enable_timing=True), torch.cuda.Event(enable_timing=True)
+times = []
+for _ in range(10):
+    s.record(); b.copy_(a); e.record(); e.synchronize(); times.append(s.elapsed_time(e) / 1e3)
+times.sort()
+print(f"d2d copy: {2 * 8 * n / times[len(times) // 2] / 1e12:.3f} TB/s (median of 10, 2 GiB)")
+PY
+
+echo "== throughput: particle-steps/s (homogeneous lattice, leb, pulled clamp, no output)"
+scenes=/tmp/culsm-scenes
+mkdir -p "$scenes"
+: >"$OUT/throughput.txt"
+for spec in 12000:20000 47000:20000 1000000:2000 4000000:1000; do
+  n=${spec%%:*}
+  steps=${spec##*:}
+  data=$scenes/lat$n.data
+  [ -f "$data" ] || python3 bench/throughput_lattice.py "$n" "$data" >/dev/null
+  for backend in cuda paper cpu; do
+    s=$steps
+    [ "$backend" = cpu ] && s=$((steps / 10))
+    if [ "$backend" = paper ]; then
+      line=$(build-gpu/bin/culsm_paper_scheme "$data" 1 1 1.05 0.1 "$s" 2>&1 | tail -1)
+    else
+      printf "read_data %s\ncreate_bonds 1 3 1 0.9 1.1\ncreate_bonds 1 1 1 0.9 1.1\ncreate_bonds 2 2 1 0.9 1.1\ncreate_bonds 3 3 1 0.9 1.1\ncreate_bonds 1 2 1 0.9 1.1\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1e-4 0 0\nrun 0.1 10\nrun 0.1 %d\n" \
+        "$data" "$s" >"$scenes/in.$n"
+      line=$(build-gpu/bin/culsm --backend "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1)
+    fi
+    printf "%-9s %-6s %s\n" "$n" "$backend" "$line" | tee -a "$OUT/throughput.txt"
+  done
+done
+
+echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"
+data=$scenes/lat47000.data
+printf "read_data %s\ncreate_bonds 1 3 1 0.9 1.1\ncreate_bonds 1 1 1 0.9 1.1\ncreate_bonds 2 2 1 0.9 1.1\ncreate_bonds 3 3 1 0.9 1.1\ncreate_bonds 1 2 1 0.9 1.1\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1e-4 0 0\nthermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
+  "$data" "$scenes" "$scenes" >"$scenes/in.cadence"
+start=$EPOCHREALTIME
+build-gpu/bin/culsm --backend cuda --quiet "$scenes/in.cadence"
+echo "paper cadence wall: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee "$OUT/cadence.txt"
