@@ -20,14 +20,15 @@ constexpr const char* kHelp =
     "\n"
     "options:\n"
     "  --backend auto|cpu|cuda  where to run (auto: CUDA when a GPU is present)\n"
-    "  --threads N              OpenMP threads of the CPU backend (default: OMP_NUM_THREADS or all)\n"
+    "  --threads N              OpenMP threads of the CPU backend (default: one per 2048 particles,\n"
+    "                           at most OMP_NUM_THREADS or all cores; results do not depend on it)\n"
     "  --quiet                  no thermo table on stdout\n"
     "  --progress               progress bar on stderr even when it is not a terminal\n"
     "  --version                print version, commit and available backends\n"
     "  --help                   this text\n"
     "\n"
     "exit codes: 0 ok, 1 usage, 2 input error (FILE:LINE: message), 3 numerical instability,\n"
-    "            4 I/O error, 5 scene does not fit in memory\n";
+    "            4 I/O error, 5 scene does not fit in memory, 6 GPU error\n";
 
 [[noreturn]] void usage_error(const std::string& msg) {
   std::fprintf(stderr, "culsm: %s (see culsm --help)\n", msg.c_str());

@@ -32,8 +32,10 @@ void ThermoWriter::write(const System& sys, const Observation& obs, const std::s
       for (size_t c = 0; c < h.size(); ++c) *csv_ << (c ? "," : "") << h[c];
       *csv_ << '\n';
     }
-    if (!quiet_) {
-      std::printf("%10s %14s %22s %22s %22s %10s %10s\n", "Step", "Time", "PotEng", "KinEng", "TotEng", "Intact", "Broken");
+    if (!quiet_) {  // the table has the CSV's columns
+      std::printf("%10s %14s %22s %22s %22s %10s %10s", "step", "time", "pe", "ke", "etotal", "intact", "broken");
+      for (size_t c = 7; c < h.size(); ++c) std::printf(" %22s", h[c].c_str());
+      std::printf("\n");
     }
     started_ = true;
   }
@@ -53,8 +55,10 @@ void ThermoWriter::write(const System& sys, const Observation& obs, const std::s
     csv_->flush();
   }
   if (!quiet_) {
-    std::printf("%10lld %14.6g %22.15g %22.15g %22.15g %10lld %10lld\n", static_cast<long long>(sys.step), sys.time(),
+    std::printf("%10lld %14.6g %22.15g %22.15g %22.15g %10lld %10lld", static_cast<long long>(sys.step), sys.time(),
                 obs.pe, obs.ke, obs.pe + obs.ke, static_cast<long long>(obs.intact), static_cast<long long>(obs.broken));
+    for (size_t c = 3; c < values.size(); ++c) std::printf(" %22.15g", values[c]);
+    std::printf("\n");
     std::fflush(stdout);
   }
 }

@@ -1,0 +1,82 @@
+"""The command line and the run-time safety features, through the real executable."""
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+GOOD = Path(__file__).with_name("malformed") / "data" / "good.data"
+
+
+def culsm(binary: Path, *args: str, cwd: Path | None = None, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(binary), *args], cwd=cwd, input=stdin, capture_output=True, text=True, timeout=120)
+
+
+def test_version_and_help(culsm_bin: Path) -> None:
+    v = culsm(culsm_bin, "--version")
+    assert v.returncode == 0 and v.stdout.startswith("culsm ") and "backends: cpu" in v.stdout
+    h = culsm(culsm_bin, "--help")
+    assert h.returncode == 0 and "--backend auto|cpu|cuda" in h.stdout and "exit codes" in h.stdout
+
+
+@pytest.mark.parametrize("args", [["--bogus"], ["--backend", "gpu", "x.in"], ["--threads", "0x"], ["a.in", "b.in"]])
+def test_usage_errors_exit_1(culsm_bin: Path, args: list[str]) -> None:
+    res = culsm(culsm_bin, *args)
+    assert res.returncode == 1, res.stderr
+    assert "see culsm --help" in res.stderr
+
+
+def test_cuda_backend_without_gpu_is_a_usage_error(culsm_bin: Path, tmp_path: Path) -> None:
+    if "cuda" in culsm(culsm_bin, "--version").stdout.split("backends:")[1]:
+        pytest.skip("this culsm has CUDA; the no-GPU message is tested on builds without it")
+    script = tmp_path / "in.s"
+    script.write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nrun 1 10\n")
+    res = culsm(culsm_bin, "--backend", "cuda", str(script))
+    assert res.returncode == 1
+    assert "built without CUDA" in res.stderr
+
+
+def test_stability_warning_names_the_estimate(culsm_bin: Path, tmp_path: Path) -> None:
+    # K = 1e-3, m = 1: the bound is omega_max^2 <= 2 springs * 2 K / m = 4e-3, dt_max = 2/omega = 31.6.
+    script = tmp_path / "in.s"
+    script.write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nrun 30 1\nrun 33 1\n")
+    res = culsm(culsm_bin, "--quiet", str(script))
+    assert res.returncode == 0, res.stderr
+    warnings = [line for line in res.stderr.splitlines() if "warning" in line]
+    assert warnings == [f"culsm: warning: {script}:4: DT 33 exceeds the stability estimate 2/omega_max = 31.6228"]
+
+
+def test_progress_bar_on_request(culsm_bin: Path, tmp_path: Path) -> None:
+    script = tmp_path / "in.s"
+    script.write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nrun 1 2000\n")
+    res = culsm(culsm_bin, "--progress", "--quiet", str(script))
+    assert res.returncode == 0
+    assert "ETA" in res.stderr and "100.0%" in res.stderr
+    silent = culsm(culsm_bin, "--quiet", str(script))
+    assert "ETA" not in silent.stderr  # stderr is not a terminal here
+
+
+def test_halt_failure_stops_a_broken_specimen(culsm_bin: Path, tmp_path: Path) -> None:
+    # A chain 1-2-3 with the ends clamped, pulled apart at 1e-3 per step: the springs reach
+    # RC = 10.1 (stretch 0.1 each, 0.2 in total) near step 200 and the load drops to zero.
+    script = tmp_path / "in.s"
+    script.write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nfix 1 0 0 0\nfix 2 1e-3 0 0\n"
+                      "thermo 10 thermo.csv\nhalt failure 0.5\nrun 1 100000\n")
+    res = culsm(culsm_bin, "--quiet", "in.s", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    rows = [line.split(",") for line in (tmp_path / "thermo.csv").read_text().splitlines()[2:]]
+    steps = [int(r[0]) for r in rows]
+    assert steps[-1] < 1000, "the run went on after the specimen broke"
+    assert int(rows[-1][6]) >= 1  # broken count
+    assert rows[-1][0] == str(steps[-1])
+
+
+def test_thermo_is_reported_in_the_table_on_stdout(culsm_bin: Path, tmp_path: Path) -> None:
+    script = tmp_path / "in.s"
+    script.write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nthermo 5\nrun 1 10\n")
+    res = culsm(culsm_bin, str(script))
+    assert res.returncode == 0
+    header = next(line for line in res.stdout.splitlines() if "step" in line and "pe" in line)
+    assert header.split()[:3] == ["step", "time", "pe"]
+    assert "Loop time of" in res.stdout
