@@ -1,0 +1,148 @@
+"""Material properties from stress-strain curves.
+
+Analytic reference (issue 5): a homogeneous nearest-neighbour triangular spring lattice has
+Young's modulus E = 2K / sqrt(3) in 2D (lambda = mu = sqrt(3) K / 4).  To measure it without grip
+artefacts the grips are the first and the last particle of every row, moved with the affine
+velocity field v_x = rate (x - x_centre) (two clamp types per side: the rows alternate between
+two x positions); y is free.  Then the uniaxial affine state is an exact equilibrium of the
+lattice (its diagonal springs are unstretched at Poisson ratio 1/3, so the free edges carry no
+force) and only the dynamics of the ramp (a constant lag, absorbed by the fit's intercept) and
+the O(strain) geometric nonlinearity remain: < 0.1% for strains below 5e-3.  Tolerance: 1%, as
+the issue asks; measured 2e-4.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+import pytest
+from lattice_builder import LatticeSpec, triangular_lattice
+
+from imagemech.analysis.properties import (MaterialProperties, StressStrainCurve, clamp_separation, crack_length,
+                                           lattice_cross_section, material_properties, properties_table,
+                                           stress_strain_from_thermo, youngs_modulus)
+from imagemech.analysis.tables import provenance, write_table
+from imagemech.culsm import run_culsm_scene
+from imagemech.io import write_data
+from imagemech.lammps import run_lammps_scene
+from imagemech.scene import Clamp, Scene, Spring
+
+K = 1.0
+E_ANALYTIC = 2 * K / np.sqrt(3)
+
+
+@pytest.fixture(scope="module")
+def homogeneous(tmp_path_factory):
+    d = triangular_lattice(LatticeSpec(nx=30, ny=8))
+    x = d.x[:, 0]
+    t = d.types.copy()
+    first, last = x.min(), x.max()
+    t[x == first] = 3                 # even rows' first particle (x = 0)
+    t[x == first + 0.5] = 5           # odd rows' first particle
+    t[x == last] = 4                  # odd rows' last particle
+    t[x == last - 0.5] = 6            # even rows' last particle
+    d.types, d.natomtypes, d.masses = t, 6, {k: 1.0 for k in range(1, 7)}
+    path = write_data(tmp_path_factory.mktemp("homog") / "homog.data", d)
+    rate, xc = 1e-5, 0.5 * (first + last)
+    clamps = tuple(Clamp(k, (rate * (x[t == k][0] - xc), None, None)) for k in (3, 4, 5, 6))
+    scene = Scene(data_file=path, springs={k: Spring("leb", K, 1.0, 1.5) for k in (1, 2, 3)}, dt=0.1,
+                  steps=6000, clamps=clamps, damping=0.05, thermo_every=100)
+    return d, scene
+
+
+def test_homogeneous_lattice_has_the_analytic_modulus(tmp_path, homogeneous, culsm_binary):
+    d, scene = homogeneous
+    th = run_culsm_scene(scene, tmp_path / "culsm", binary=culsm_binary).thermo
+    left, right = (3, 5), (4, 6)  # the outer types gauge the strain
+    L0 = clamp_separation(d, left, right)
+    W = lattice_cross_section(d)
+    assert L0 == pytest.approx(29.5) and W == pytest.approx(8 * np.sqrt(3) / 2)
+    curve = stress_strain_from_thermo(th, left, right, length0=L0, width=W)
+    assert curve.strain.max() == pytest.approx(6e-3, rel=1e-6)
+    E, r2 = youngs_modulus(curve, (1e-3, 5e-3))
+    assert abs(E / E_ANALYTIC - 1) < 0.01, E
+    assert r2 > 0.9999
+    # LAMMPS on the same scene gives the same curve
+    lth = run_lammps_scene(scene, tmp_path / "lammps").thermo
+    lc = stress_strain_from_thermo(lth, left, right, length0=L0, width=W)
+    np.testing.assert_allclose(lc.stress, curve.stress, rtol=0, atol=1e-9 * np.abs(curve.stress).max())
+
+
+def test_gripping_only_every_other_row_end_underestimates_E(tmp_path, homogeneous, culsm_binary):
+    """Why the affine grips: with one grip type per side, the unclamped row ends lack a
+    horizontal spring, and that end compliance lowers the apparent modulus by ~1/L (here 6%)."""
+    d, scene = homogeneous
+    v = 1e-5 * 14.75
+    s = dataclasses.replace(scene, clamps=(Clamp(3, (-v, None, None)), Clamp(4, (v, None, None))))
+    th = run_culsm_scene(s, tmp_path, binary=culsm_binary).thermo
+    curve = stress_strain_from_thermo(th, 3, 4, length0=clamp_separation(d, 3, 4), width=lattice_cross_section(d))
+    E, _ = youngs_modulus(curve, (1e-3, 5e-3))
+    assert E / E_ANALYTIC - 1 < -0.01
+
+
+def _triangle() -> StressStrainCurve:
+    """Linear to (0.02, 0.04), linear down to 0 at 0.03, then zero: toughness = 0.03 * 0.04 / 2."""
+    e = np.linspace(0, 0.04, 401)
+    s = np.where(e <= 0.02, 2.0 * e, np.maximum(0.04 - 4.0 * (e - 0.02), 0.0))
+    return StressStrainCurve(np.arange(e.size) * 10, e, s, 10.0, 5.0, "x")
+
+
+def test_properties_of_a_known_curve():
+    c = _triangle()
+    p = material_properties(c, fit_window=(0.0, 0.015), failure_fraction=0.125)
+    assert p.youngs_modulus == pytest.approx(2.0, rel=1e-12) and p.fit_r2 == pytest.approx(1.0)
+    assert p.tensile_strength == pytest.approx(0.04) and p.strain_at_peak == pytest.approx(0.02)
+    # failure: first point after the peak below 12.5% of it: s < 0.005 <=> e > 0.02875
+    assert p.failure_strain == pytest.approx(0.0288, abs=1e-9)
+    # area up to failure (the trapezoid rule is exact on piecewise-linear data with knots on the grid)
+    e_f = p.failure_strain
+    area = 0.5 * 0.02 * 0.04 + 0.5 * (0.04 + (0.04 - 4 * (e_f - 0.02))) * (e_f - 0.02)
+    assert p.toughness == pytest.approx(area, rel=1e-12)
+    assert np.isnan(p.fracture_energy)
+
+
+def test_fracture_energy_is_released_energy_per_crack_length():
+    c = _triangle()
+    pe = 1.0 - np.where(c.step >= 2500, 0.25, 0.0)  # 0.25 released between peak (step 2000) and failure
+    th = pd.DataFrame({"step": c.step, "pe": pe})
+    p = material_properties(c, fit_window=(0.0, 0.015), thermo=th, crack_length=5.0)
+    assert p.fracture_energy == pytest.approx(0.25 / 5.0)
+    with pytest.raises(ValueError, match="crack_length"):
+        material_properties(c, fit_window=(0.0, 0.015), thermo=th, crack_length=0.0)
+
+
+def test_crack_length_of_a_straight_crack(homogeneous):
+    d, _ = homogeneous
+    bi = d.bond_indices()
+    xa, xb = d.x[bi[:, 0], 0], d.x[bi[:, 1], 0]
+    cut = (np.minimum(xa, xb) < 10.3) & (np.maximum(xa, xb) > 10.3)
+    # midpoints span the rows: from the first row (y = 0, horizontal spring) to the last
+    assert crack_length(d, cut) == pytest.approx(7 * np.sqrt(3) / 2)
+    assert crack_length(d, np.zeros(d.nbonds, bool)) == 0.0
+    with pytest.raises(ValueError, match="shape"):
+        crack_length(d, cut[:-1])
+
+
+def test_table_has_units_and_provenance(tmp_path):
+    p = material_properties(_triangle(), fit_window=(0.0, 0.015))
+    t = properties_table(p, provenance(engine="test", seed="none"))
+    assert list(t.columns[:3]) == ["quantity", "value", "unit"]
+    assert set(t["quantity"]) == set(MaterialProperties.UNITS)
+    assert (t["unit"] != "").all() and {"imagemech", "numpy", "machine", "engine", "seed", "fit_window"} <= set(t.columns)
+    out = write_table(t, tmp_path / "props.csv")
+    back = pd.read_csv(out)
+    assert back.loc[back["quantity"] == "youngs_modulus", "value"].item() == p.youngs_modulus
+
+
+def test_errors(homogeneous):
+    d, _ = homogeneous
+    c = _triangle()
+    with pytest.raises(ValueError, match="fewer than 3 points"):
+        youngs_modulus(c, (0.5, 0.6))
+    th = pd.DataFrame({"step": [0], "dx_3": [0.0], "fx_3": [0.0]})
+    with pytest.raises(KeyError, match="missing columns"):
+        stress_strain_from_thermo(th, 3, 4, length0=1.0, width=1.0)
+    with pytest.raises(ValueError, match="need particles"):
+        clamp_separation(d, 3, 9)
