@@ -2,7 +2,7 @@
 # On the GPU machine (device tool): build CuLSM with CUDA for sm_90, run the engine's whole test
 # suite including the GPU tests, the malformed-input corpus on the CUDA build, and a throughput
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
-#   usage: bench/gpu_check.sh   (GoogleTest sources in .gtest/ when the machine has none)
+#   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
 set -uo pipefail
 OUT=${OUT:-/tmp/gpu-check}
 mkdir -p "$OUT"
@@ -24,6 +24,8 @@ echo "== engine tests (GPU tests included)"
 build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|tests ran"
 echo "== malformed corpus on the CUDA build (auto backend = cuda)"
 CULSM_BIN=build-gpu/bin/culsm python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee "$OUT/corpus.log"
+
+[ "${1:-}" = --tests-only ] && exit 0
 
 echo "== device-to-device copy bandwidth (bytes read + written)"
 python3 - <<'PY' 2>&1 | tee "$OUT/copy.txt"

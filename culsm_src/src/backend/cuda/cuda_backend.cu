@@ -130,9 +130,13 @@ class DeviceBuffer {
   DeviceBuffer(const DeviceBuffer&) = delete;
   DeviceBuffer& operator=(const DeviceBuffer&) = delete;
   ~DeviceBuffer() { if (ptr_) cudaFree(ptr_); }
-  void upload(const std::vector<T>& host) {
+  // Copies run on the backend's stream and wait for it: the stream is non-blocking, so a plain
+  // cudaMemcpy (legacy default stream) would not wait for kernels still running on it.
+  void upload(const std::vector<T>& host, cudaStream_t stream) {
     resize(host.size());
-    if (!host.empty()) CULSM_CUDA_CHECK(cudaMemcpy(ptr_, host.data(), host.size() * sizeof(T), cudaMemcpyHostToDevice));
+    if (host.empty()) return;
+    CULSM_CUDA_CHECK(cudaMemcpyAsync(ptr_, host.data(), host.size() * sizeof(T), cudaMemcpyHostToDevice, stream));
+    CULSM_CUDA_CHECK(cudaStreamSynchronize(stream));
   }
   void resize(size_t n) {
     if (n == size_) return;
@@ -141,9 +145,11 @@ class DeviceBuffer {
     size_ = n;
     if (n > 0) CULSM_CUDA_CHECK(cudaMalloc(&ptr_, n * sizeof(T)));
   }
-  void download(std::vector<T>& host, size_t n) const {
+  void download(std::vector<T>& host, size_t n, cudaStream_t stream) const {
     host.resize(n);
-    if (n > 0) CULSM_CUDA_CHECK(cudaMemcpy(host.data(), ptr_, n * sizeof(T), cudaMemcpyDeviceToHost));
+    if (n == 0) return;
+    CULSM_CUDA_CHECK(cudaMemcpyAsync(host.data(), ptr_, n * sizeof(T), cudaMemcpyDeviceToHost, stream));
+    CULSM_CUDA_CHECK(cudaStreamSynchronize(stream));
   }
   T* get() const { return ptr_; }
 
@@ -173,23 +179,23 @@ class CudaBackend final : public Backend {
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1;
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
-      x_[c].upload(sys.x[c]);
-      v_[c].upload(sys.v[c]);
-      f_[c].upload(sys.f[c]);
+      x_[c].upload(sys.x[c], stream_);
+      v_[c].upload(sys.v[c], stream_);
+      f_[c].upload(sys.f[c], stream_);
       fs_[c].resize(m1);
     }
-    type_.upload(model_.type);
-    mass_.upload(model_.mass);
-    fixed_mask_.upload(model_.fixed_mask);
-    v_fixed_.upload(model_.v_fixed);
+    type_.upload(model_.type, stream_);
+    mass_.upload(model_.mass, stream_);
+    fixed_mask_.upload(model_.fixed_mask, stream_);
+    v_fixed_.upload(model_.v_fixed, stream_);
     half_dt_over_m_.resize(model_.mass.size());
-    si_.upload(model_.si);
-    sj_.upload(model_.sj);
-    k_.upload(model_.k);
-    r0_.upload(model_.r0);
-    code_.upload(model_.code);
-    entry_.upload(model_.adj.entry);
-    fixed_particles_.upload(model_.fixed_particles);
+    si_.upload(model_.si, stream_);
+    sj_.upload(model_.sj, stream_);
+    k_.upload(model_.k, stream_);
+    r0_.upload(model_.r0, stream_);
+    code_.upload(model_.code, stream_);
+    entry_.upload(model_.adj.entry, stream_);
+    fixed_particles_.upload(model_.fixed_particles, stream_);
     reaction_.resize(3 * std::max<size_t>(1, model_.fixed_particles.size()));
     stress_.resize(0);
     partial_.resize(static_cast<size_t>(std::max<int64_t>(model_.n, model_.m) / kReduceBlock + 2));
@@ -202,7 +208,7 @@ class CudaBackend final : public Backend {
     if (params.dt != params_.dt || params.damping != params_.damping) clear_graphs();
     params_ = params;
     set_time_step(model_, params.dt);
-    half_dt_over_m_.upload(model_.half_dt_over_m);
+    half_dt_over_m_.upload(model_.half_dt_over_m, stream_);
     if (!forces_valid_) {
       dispatch([&](auto p) {
         spring_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p);
@@ -225,12 +231,12 @@ class CudaBackend final : public Backend {
     CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
     const size_t n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {
-      x_[c].download(sys.x[c], n);
-      v_[c].download(sys.v[c], n);
-      f_[c].download(sys.f[c], n);
+      x_[c].download(sys.x[c], n, stream_);
+      v_[c].download(sys.v[c], n, stream_);
+      f_[c].download(sys.f[c], n, stream_);
     }
     std::vector<real> code;
-    code_.download(code, static_cast<size_t>(model_.m) + 1);
+    code_.download(code, static_cast<size_t>(model_.m) + 1, stream_);
     model_.unpermute_codes(code, sys.cutoff_code);
     sys.forces_valid = forces_valid_;
   }
@@ -269,7 +275,7 @@ class CudaBackend final : public Backend {
     dispatch([&](auto p) { stress_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p, stress_.get()); });
     CULSM_CUDA_CHECK(cudaGetLastError());
     std::vector<real> all;
-    stress_.download(all, 6 * n);
+    stress_.download(all, 6 * n, stream_);
     for (int q = 0; q < 6; ++q) out[q].assign(all.begin() + q * n, all.begin() + (q + 1) * n);
   }
 
