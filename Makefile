@@ -8,7 +8,7 @@ CULSM_CUDA ?= AUTO
 CORES  ?= 2
 CMAKE_FLAGS ?=
 
-.PHONY: all setup engine engine-asan run test test-engine test-python test-corpus bench clean
+.PHONY: all setup engine engine-asan run test test-engine test-python test-corpus fuzz bench clean
 
 all: engine
 
@@ -45,8 +45,13 @@ test-corpus:
 test-python:
 	CULSM_BIN=build/bin/culsm $(BIN)/pytest -q tests
 
+# Coverage-guided fuzzing of the parsers (clang + libFuzzer), FUZZ_SECONDS per target.
+FUZZ_SECONDS ?= 30
+fuzz:
+	tests/fuzz/run.sh $(FUZZ_SECONDS)
+
 bench: setup engine
 	$(BIN)/python bench/bench_cpu.py
 
 clean:
-	rm -rf build build-asan
+	rm -rf build build-asan build-fuzz

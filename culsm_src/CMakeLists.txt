@@ -3,6 +3,7 @@ set(CULSM_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (when a CUDA co
 set_property(CACHE CULSM_CUDA PROPERTY STRINGS AUTO ON OFF)
 option(CULSM_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 set(CULSM_SANITIZE "" CACHE STRING "Sanitizers for tests, e.g. address,undefined")
+option(CULSM_FUZZ "Coverage instrumentation for the libFuzzer targets of tests/fuzz (clang)" OFF)
 set(CMAKE_CUDA_ARCHITECTURES 90 CACHE STRING "CUDA architectures (90: H100/H200)")
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
@@ -57,6 +58,9 @@ target_compile_features(culsm_core PUBLIC cxx_std_17)
 target_link_libraries(culsm_core PUBLIC OpenMP::OpenMP_CXX)
 
 set(culsm_warnings -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  list(APPEND culsm_warnings -Wno-pass-failed)  # simd/unroll pragmas are hints (sanitizer builds drop them)
+endif()
 # sqrt must not set errno and float conversions need not preserve FP-exception flags: otherwise
 # they count as side effects and the spring loop does not vectorise. Neither changes a result
 # (IEEE rounding stays; no -ffast-math).
@@ -69,6 +73,9 @@ if(CULSM_NATIVE)
   if(culsm_has_march_native)
     target_compile_options(culsm_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-march=native -mprefer-vector-width=512>)
   endif()
+endif()
+if(CULSM_FUZZ)
+  target_compile_options(culsm_core PUBLIC -fsanitize=fuzzer-no-link)
 endif()
 if(CULSM_SANITIZE)
   target_compile_options(culsm_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=${CULSM_SANITIZE} -fno-omit-frame-pointer>)
