@@ -1,0 +1,289 @@
+"""The workflow configuration: schema validation, sweep expansion, and the plan of the run.
+
+The JSON schema (``workflow/schemas/config.schema.yaml``) checks keys, types and ranges and fills
+in defaults; :func:`check` adds the rules a schema cannot say well (exactly one of generator and
+image, a generated image that exists, checks that fit the scene's kind, ...). Both stop with a
+message that names the offending key, before any job runs. :func:`make_plan` then decides, per
+scene, which stages are needed: the LAMMPS twin only where asked, fields only for the requested
+strains, the oscillator analysis only for oscillator scenes.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+SCHEMA = REPO_ROOT / "workflow" / "schemas" / "config.schema.yaml"
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot run; the message starts with the key path."""
+
+
+def validate(cfg: dict[str, Any], schema: Path | str = SCHEMA) -> dict[str, Any]:
+    """Validate ``cfg`` in place against the schema (filling defaults), as the Snakefile does.
+
+    Raises :class:`ConfigError` naming the key (the jsonschema error path) and the problem.
+    """
+    import jsonschema
+    from snakemake.exceptions import WorkflowError
+    from snakemake.utils import validate as smk_validate
+
+    try:
+        smk_validate(cfg, str(schema))
+    except WorkflowError as exc:
+        cause = exc.__cause__ or exc.__context__
+        while cause is not None and not isinstance(cause, jsonschema.ValidationError):
+            cause = cause.__cause__ or cause.__context__
+        if cause is None:
+            raise ConfigError(str(exc)) from None
+        message = cause.message if len(cause.message) <= 300 else cause.message[:300] + " ..."
+        raise ConfigError(f"{key_path(cause.absolute_path)}: {message}") from None
+    return cfg
+
+
+def key_path(parts: Any) -> str:
+    """``('scenes', 'a', 'springs', 0, 'K')`` -> ``scenes.a.springs[0].K`` (``<config>`` if empty)."""
+    out = ""
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out or "<config>"
+
+
+# --- sweep -----------------------------------------------------------------------------------
+
+def _format_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "1" if value else "0"
+    if isinstance(value, float):
+        return f"{value:g}"
+    text = str(value)
+    return "".join(c if c.isalnum() or c in ".+-" else "-" for c in text)
+
+
+def set_path(tree: Any, dotted: str, value: Any, where: str) -> None:
+    """Set ``tree[a][b][2][c] = value`` for ``dotted = "a.b.2.c"``; parents must exist."""
+    parts = dotted.split(".")
+    node = tree
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise ConfigError(f"{where}: '{'.'.join(parts[:depth + 1])}' is not an item of a list of {len(node)}")
+            key: Any = int(part)
+        elif isinstance(node, dict):
+            if not last and part not in node:
+                raise ConfigError(f"{where}: the scene has no key '{'.'.join(parts[:depth + 1])}'")
+            key = part
+        else:
+            raise ConfigError(f"{where}: '{'.'.join(parts[:depth])}' is a value, not a section")
+        if last:
+            node[key] = copy.deepcopy(value)
+        else:
+            node = node[key]
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    scene: str
+    values: dict[str, Any]  # axis label -> value
+
+
+def expand_sweep(sweep: Mapping[str, Any]) -> tuple[dict[str, dict[str, Any]], list[SweepPoint]]:
+    """Every combination of the grid's axes applied to the base scene, named NAME_LABELVALUE_..."""
+    labels = list(sweep["grid"])
+    scenes: dict[str, dict[str, Any]] = {}
+    points: list[SweepPoint] = []
+    for combo in itertools.product(*(sweep["grid"][label]["values"] for label in labels)):
+        scene = copy.deepcopy(sweep["base"])
+        for label, value in zip(labels, combo):
+            set_path(scene, sweep["grid"][label]["path"], value, f"sweep.grid.{label}.path")
+        name = sweep.get("name", "grid") + "".join(f"_{label}{_format_value(v)}" for label, v in zip(labels, combo))
+        if name in scenes:
+            raise ConfigError(f"sweep.grid: two grid points give the scene name {name!r}")
+        scenes[name] = scene
+        points.append(SweepPoint(name, dict(zip(labels, combo))))
+    return scenes, points
+
+
+# --- semantic checks ---------------------------------------------------------------------------
+
+def steps_of(scene: Mapping[str, Any]) -> int:
+    """Number of time steps of a scene (oscillator: duration / dt)."""
+    if scene["kind"] == "oscillator":
+        osc = scene["oscillator"]
+        return max(1, int(round(osc["duration"] / osc["dt"])))
+    load = scene["loading"]
+    if load["steps"] is not None:
+        return int(load["steps"])
+    return max(1, int(round(load["final_strain"] / (load["strain_rate"] * scene["dt"]))))
+
+
+def strain_per_step(scene: Mapping[str, Any]) -> float:
+    return float(scene["loading"]["strain_rate"]) * float(scene["dt"])
+
+
+def _check_lattice(name: str, s: Mapping[str, Any], images: Mapping[str, Any]) -> None:
+    at = f"scenes.{name}"
+    if ("generator" in s) == ("image" in s):
+        raise ConfigError(f"{at}: a lattice scene needs exactly one of 'generator' and 'image'")
+    if "image" in s:
+        img = s["image"]
+        if (img["generated"] is None) == (img["path"] is None):
+            raise ConfigError(f"{at}.image: give exactly one of 'generated' and 'path'")
+        if img["generated"] is not None and img["generated"] not in images:
+            known = ", ".join(images) or "none"
+            raise ConfigError(f"{at}.image.generated: no image {img['generated']!r} in the images section (have {known})")
+    if s["loading"]["steps"] is None and s["loading"]["final_strain"] is None:
+        raise ConfigError(f"{at}.loading: give final_strain or steps")
+    seen = set()
+    for k, sp in enumerate(s["springs"]):
+        key = (min(sp["phases"]), max(sp["phases"]), sp["shell"])
+        if key in seen:
+            raise ConfigError(f"{at}.springs[{k}]: phases {sp['phases']} shell {sp['shell']} given twice")
+        seen.add(key)
+        if (sp["RC"] is None) == (sp["epsc"] is None):
+            raise ConfigError(f"{at}.springs[{k}]: give exactly one of RC and epsc")
+    window = s["analysis"]["fit_window"]
+    if window is not None and not window[0] < window[1]:
+        raise ConfigError(f"{at}.analysis.fit_window: needs lo < hi, got {window}")
+    if s["checks"]["oscillator_error"] is not None:
+        raise ConfigError(f"{at}.checks.oscillator_error: only an oscillator scene has it")
+    if s["checks"]["energy_rel_diff"] is not None and not s["outputs"]["lammps_twin"]:
+        raise ConfigError(f"{at}.checks.energy_rel_diff: needs outputs.lammps_twin: true")
+
+
+def _check_oscillator(name: str, s: Mapping[str, Any]) -> None:
+    at = f"scenes.{name}"
+    for key in ("generator", "image"):
+        if key in s:
+            raise ConfigError(f"{at}.{key}: an oscillator scene has no {key}")
+    if s["outputs"]["lammps_twin"]:
+        raise ConfigError(f"{at}.outputs.lammps_twin: the oscillator is checked against the analytic solution, not LAMMPS")
+    if s["outputs"]["fields"]["strains"]:
+        raise ConfigError(f"{at}.outputs.fields: an oscillator has no fields")
+    for key in ("energy_rel_diff", "modulus_ratio_tolerance"):
+        if s["checks"][key] is not None:
+            raise ConfigError(f"{at}.checks.{key}: only a lattice scene has it")
+    osc = s["oscillator"]
+    if osc["x0"] == osc["r0"]:
+        raise ConfigError(f"{at}.oscillator.x0: equals r0, so nothing moves")
+
+
+def check(cfg: Mapping[str, Any], scenes: Mapping[str, Mapping[str, Any]]) -> None:
+    """Cross-key rules of a validated config (and its expanded sweep scenes)."""
+    if not scenes:
+        raise ConfigError("scenes: the configuration defines no scene (and no sweep)")
+    for name, s in scenes.items():
+        if s["kind"] == "oscillator":
+            _check_oscillator(name, s)
+        else:
+            _check_lattice(name, s, cfg["images"])
+    for k, name in enumerate(cfg["bench"]["scenes"]):
+        if name not in scenes:
+            raise ConfigError(f"bench.scenes[{k}]: no scene {name!r}")
+        if scenes[name]["kind"] != "lattice":
+            raise ConfigError(f"bench.scenes[{k}]: {name!r} is not a lattice scene")
+    if cfg["sweep"] is not None and cfg["sweep"]["base"].get("kind") == "oscillator":
+        raise ConfigError("sweep.base: the sweep base must be a lattice scene")
+
+
+# --- plan ------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Plan:
+    """Which stages each scene needs, decided once from the validated config."""
+
+    scenes: dict[str, dict[str, Any]]
+    images: tuple[str, ...]            # generated images actually used
+    lattice: tuple[str, ...]
+    oscillators: tuple[str, ...]
+    segmented: tuple[str, ...]         # image scenes (segmentation stage)
+    generated: tuple[str, ...]         # generator scenes
+    twins: tuple[str, ...]             # scenes with a LAMMPS twin
+    fields: dict[str, tuple[float, ...]]  # scene -> requested field strains
+    backend: dict[str, str]            # scene -> culsm --backend value
+    gpu: dict[str, int]                # scene -> GPUs its CuLSM run requests
+    bench: tuple[tuple[str, str], ...]  # (scene, variant)
+    sweep: tuple[SweepPoint, ...] = ()
+    gpu_present: bool = False
+    notes: tuple[str, ...] = field(default=())
+
+    def scene_regex(self, names: tuple[str, ...] | list[str]) -> str:
+        """A wildcard constraint matching exactly ``names`` (never the empty string)."""
+        import re
+
+        return "|".join(re.escape(n) for n in names) or "(?!)"
+
+    @property
+    def has_sweep(self) -> bool:
+        return bool(self.sweep)
+
+
+def bench_variants(bench: Mapping[str, Any], gpu_present: bool) -> tuple[list[str], list[str]]:
+    """Variants to time (culsm-cpu, culsm-cuda, lammps-N) and notes on what was dropped."""
+    variants, notes = [], []
+    for b in bench["culsm_backends"]:
+        if b == "cuda" and not gpu_present:
+            notes.append("bench: no GPU on this machine, culsm-cuda is not timed")
+            continue
+        variants.append(f"culsm-{b}")
+    variants += [f"lammps-{n}" for n in bench["lammps_ranks"]]
+    return list(dict.fromkeys(variants)), notes
+
+
+def resolve_backend(scene: Mapping[str, Any], engine: Mapping[str, Any], gpu_present: bool) -> tuple[str, int]:
+    """(value of culsm --backend, GPUs to request). auto asks for a GPU where one is present."""
+    backend = scene["backend"] or engine["backend"]
+    if backend == "cuda":
+        return "cuda", 1
+    if backend == "auto":
+        return "auto", 1 if gpu_present else 0
+    return "cpu", 0
+
+
+def make_plan(cfg: dict[str, Any], gpu_present: bool = False) -> Plan:
+    """Expand the sweep, check the config and decide what runs; ``cfg`` must be validated."""
+    cfg = copy.deepcopy(cfg)
+    scenes: dict[str, dict[str, Any]] = dict(cfg["scenes"])
+    points: list[SweepPoint] = []
+    if cfg["sweep"] is not None:
+        swept, points = expand_sweep(cfg["sweep"])
+        clash = sorted(set(swept) & set(scenes))
+        if clash:
+            raise ConfigError(f"sweep.name: sweep scene {clash[0]!r} has the name of a scene")
+        # the values put in by the grid are checked like any scene's
+        validate({"scenes": swept, "images": cfg["images"]})
+        scenes.update(swept)
+    check(cfg, scenes)
+    lattice = tuple(n for n, s in scenes.items() if s["kind"] == "lattice")
+    osc = tuple(n for n, s in scenes.items() if s["kind"] == "oscillator")
+    segmented = tuple(n for n in lattice if "image" in scenes[n])
+    images = tuple(dict.fromkeys(scenes[n]["image"]["generated"] for n in segmented
+                                 if scenes[n]["image"]["generated"] is not None))
+    backend, gpu = {}, {}
+    for n, s in scenes.items():
+        backend[n], gpu[n] = resolve_backend(s, cfg["engine"], gpu_present)
+    variants, notes = bench_variants(cfg["bench"], gpu_present)
+    bench = tuple((n, v) for n in cfg["bench"]["scenes"] for v in variants)
+    return Plan(
+        scenes=scenes, images=images, lattice=lattice, oscillators=osc, segmented=segmented,
+        generated=tuple(n for n in lattice if "generator" in scenes[n]),
+        twins=tuple(n for n in lattice if scenes[n]["outputs"]["lammps_twin"]),
+        fields={n: tuple(float(e) for e in scenes[n]["outputs"]["fields"]["strains"]) for n in lattice
+                if scenes[n]["outputs"]["fields"]["strains"]},
+        backend=backend, gpu=gpu, bench=bench, sweep=tuple(points), gpu_present=gpu_present,
+        notes=tuple(notes),
+    )
+
+
+def strain_label(strain: float) -> str:
+    """File-name form of a strain: 0.02 -> '0.02'."""
+    if not math.isfinite(strain):
+        raise ConfigError(f"strain {strain} is not finite")
+    return f"{strain:g}"

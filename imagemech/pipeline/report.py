@@ -1,0 +1,236 @@
+"""The self-contained HTML report (``RESULTS/report/report.html``) and its numbers (``summary.json``).
+
+Per scene: input image and segmentation, particle model, stress-strain curve and properties,
+crack pattern, and where asked the fields and energies beside LAMMPS (paper Figs. 4-6) or the
+oscillator against the analytic solution (Fig. 3); then wall time against particle number
+(Fig. 7), the sweep table, and provenance. Every acceptance check of the config is listed at the
+top with its value, tolerance and verdict; ``summary.json`` holds the same numbers for machines
+(the tests read it).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import string
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import pandas as pd
+
+from imagemech.pipeline.config import strain_label
+from imagemech.pipeline.layout import Layout
+
+REPORT_TEMPLATE = Path(__file__).resolve().parents[2] / "reports" / "template.html"
+
+
+def _json(path: str | Path) -> dict[str, Any]:
+    return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+def img(path: str | Path, caption: str, wide: bool = False) -> str:
+    p = Path(path)
+    if not p.is_file():
+        return f'<p class="note">missing figure {html.escape(str(p))}</p>'
+    data = base64.b64encode(p.read_bytes()).decode("ascii")
+    cls = ' class="wide"' if wide else ""
+    return (f'<figure{cls}><img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+
+def fmt(v: Any) -> str:
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "–"
+    if isinstance(v, (bool, np.bool_)):
+        return "yes" if v else "no"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return f"{v:.4g}"
+    return html.escape(str(v))
+
+
+def table(rows: list[Mapping[str, Any]] | pd.DataFrame, columns: list[str] | None = None) -> str:
+    df = rows if isinstance(rows, pd.DataFrame) else pd.DataFrame(rows)
+    if df.empty:
+        return '<p class="note">(empty)</p>'
+    cols = columns or list(df.columns)
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in cols)
+    body = []
+    for _, r in df.iterrows():
+        cls = ""
+        if "passed" in df.columns:
+            cls = {True: ' class="pass"', False: ' class="fail"'}.get(r["passed"], ' class="none"')
+        body.append(f"<tr{cls}>" + "".join(f"<td>{fmt(r[c])}</td>" for c in cols) + "</tr>")
+    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+
+
+# --- per-scene sections --------------------------------------------------------------------------
+
+def lattice_section(name: str, info: Mapping[str, Any], lay: Layout, summary: dict[str, Any]) -> str:
+    out: list[str] = []
+    run = _json(lay.run("culsm", "run.json", name))
+    props = _json(lay.stage("properties", "properties.json", name))
+    analysis = _json(lay.scene_json(name))["analysis"]
+    s: dict[str, Any] = {"kind": "lattice", "natoms": props["natoms"], "nbonds": props["nbonds"],
+                         "backend": run["backend"], "wall_s": run["wall_s"], "steps_run": props["steps_run"],
+                         "halted": props["halted"], "properties": props["properties"],
+                         "modulus_ratio": props["modulus_ratio"], "modulus_reference": props["modulus_reference"],
+                         "crack": props["crack"], "seeds": analysis.get("seeds", {}), "checks": []}
+    if props["check"]:
+        s["checks"].append(props["check"])
+    if info["segmented"]:
+        out.append("<h3>Input image and segmentation</h3>")
+        out.append(img(lay.segment("segmentation.png", name), "input image and its phase labels", wide=True))
+    out.append("<h3>Particle model</h3>")
+    out.append(img(lay.model("model.png", name), f"{props['natoms']} particles, {props['nbonds']} springs; "
+                   "clamps in red"))
+    out.append("<h3>Stress-strain curve and properties</h3>")
+    out.append(img(lay.stage("properties", "stress_strain.png", name),
+                   f"clamp-reaction stress against grip strain; modulus fit over {fmt(props['fit_window'][0])}.."
+                   f"{fmt(props['fit_window'][1])}"))
+    out.append(img(lay.stage("properties", "crack.png", name),
+                   f"crack pattern at grip strain {fmt(props['crack']['strain'])} (cf. paper Fig. 5)"))
+    p = props["properties"]
+    rows = [{"quantity": k.replace("_", " "), "value": p[k]} for k in
+            ("youngs_modulus", "fit_r2", "tensile_strength", "strain_at_peak", "toughness", "failure_strain",
+             "fracture_energy")]
+    rows += [{"quantity": "modulus / (2 K11 / sqrt 3)", "value": props["modulus_ratio"]},
+             {"quantity": "springs broken at the end", "value": props["broken_final"]},
+             {"quantity": "steps run", "value": props["steps_run"]},
+             {"quantity": f"CuLSM wall time ({run['backend']}), s", "value": run["wall_s"]}]
+    out.append(table(rows))
+    if p["fit_r2"] < 0.9:
+        out.append('<p class="note">The modulus fit is poor (R² ' + fmt(p["fit_r2"]) + '): the clamp reaction is '
+                   "dominated by stress waves (a small specimen pulled fast: the grips' start-up reaction is about "
+                   "rho c v), so this modulus is indicative only; a slower rate, a larger specimen or light damping "
+                   "gives a quasi-static curve.</p>")
+    if info["twin"]:
+        cmp_doc = _json(lay.stage("compare", "compare.json", name))
+        lrun = _json(lay.run("lammps", "run.json", name))
+        s["compare"] = cmp_doc["metrics"] | {"energy_rel_diff_before_break": cmp_doc["energy_rel_diff_before_break"]}
+        s["lammps_wall_s"] = lrun["wall_s"]
+        if cmp_doc["check"]:
+            s["checks"].append(cmp_doc["check"])
+        out.append("<h3>CuLSM beside its LAMMPS twin</h3>")
+        out.append(img(lay.stage("compare", "fig4b_energies.png", name), "potential and kinetic energy, CuLSM "
+                       "solid, LAMMPS dashed; relative difference below (cf. paper Fig. 4B)"))
+        out.append(img(lay.stage("compare", "fig5_fracture.png", name),
+                       f"broken springs, CuLSM and LAMMPS, at {cmp_doc['fracture_at']} (cf. paper Fig. 5)"))
+        out.append(img(lay.stage("compare", "stress_strain.png", name), "stress-strain curves of both engines"))
+        m = cmp_doc["metrics"]
+        out.append(table([{"metric": k.replace("_", " "), "value": v} for k, v in m.items()]
+                         + [{"metric": f"LAMMPS wall time ({lrun['ranks']} rank(s)), s", "value": lrun["wall_s"]}]))
+    if info["fields"]:
+        out.append("<h3>Stress and strain fields</h3>")
+        ftab = pd.concat([pd.read_csv(lay.stage("fields", f"fields_e{label}.csv", name)) for label in info["fields"]],
+                         ignore_index=True)
+        s["fields"] = ftab.to_dict("records")
+        for label in info["fields"]:
+            for kind in ("stress", "strain"):
+                out.append(img(lay.stage("fields", f"{kind}_e{label}.png", name),
+                               f"{'virial stress' if kind == 'stress' else 'Lagrangian strain'} at grip strain "
+                               f"{label}" + (", CuLSM / LAMMPS / difference" if info["twin"] else "")
+                               + " (cf. paper Fig. 6)", wide=True))
+        cols = [c for c in ("strain", "step", "field", "component", "rel_l2", "max_rel", "mean", "min", "max")
+                if c in ftab.columns]
+        out.append(table(ftab, cols))
+    summary["scenes"][name] = s
+    return "\n".join(out)
+
+
+def oscillator_section(name: str, lay: Layout, summary: dict[str, Any]) -> str:
+    res = _json(lay.stage("oscillator", "oscillator.json", name))
+    run = _json(lay.run("culsm", "run.json", name))
+    summary["scenes"][name] = {"kind": "oscillator", "backend": run["backend"], "wall_s": run["wall_s"],
+                               "oscillator": {k: v for k, v in res.items() if k != "check"},
+                               "checks": [res["check"]] if res["check"]["tolerance"] is not None else []}
+    rows = [{"quantity": k.replace("_", " "), "value": v} for k, v in res.items() if k != "check"]
+    return "\n".join([img(lay.stage("oscillator", "fig3_oscillator.png", name),
+                          "trajectory of the free particle against the analytic solution (cf. paper Fig. 3)"),
+                      table(rows)])
+
+
+def bench_section(lay: Layout, summary: dict[str, Any]) -> str:
+    df = pd.read_csv(lay.bench("walltime.csv"))
+    summary["bench"] = df.to_dict("records")
+    cols = [c for c in ("scene", "variant", "natoms", "steps", "wall_s", "loop_s", "particle_steps_per_s", "device")
+            if c in df.columns]
+    return img(lay.bench("fig7_walltime.png"), "wall time against particle number (cf. paper Fig. 7)") + table(df, cols)
+
+
+def sweep_section(lay: Layout, summary: dict[str, Any]) -> str:
+    df = pd.read_csv(lay.sweep("table.csv"))
+    summary["sweep"] = df.to_dict("records")
+    return img(lay.sweep("sweep.png"), "properties over the grid", wide=True) + table(df)
+
+
+def provenance_section(prov: Mapping[str, Any]) -> str:
+    rows = [{"item": "commit", "value": f"{prov['git']['commit']} ({prov['git']['modified_files']} modified files)"},
+            {"item": "culsm", "value": (prov["culsm"]["version"] or "").replace("\n", "; ")},
+            {"item": "machine", "value": f"{prov['machine']['hostname']}: {prov['machine']['cpu']}, "
+                                         f"{prov['machine']['cpus']} CPUs, {prov['machine']['memory_gb']} GB"},
+            {"item": "GPU", "value": ", ".join(g["name"] for g in prov["machine"]["gpus"]) or "none"},
+            {"item": "created (UTC)", "value": prov["created_utc"]}]
+    rows += [{"item": k, "value": v} for k, v in prov["packages"].items()]
+    seeds = [{"scene": k, "seeds": json.dumps(v)} for k, v in prov["seeds"].items()]
+    cfg = html.escape(json.dumps(prov["config"], indent=2, default=str))
+    return (table(rows) + "<h3>Seeds</h3>" + table(seeds)
+            + f"<details><summary>configuration (sha256 {prov['config_sha256'][:16]})</summary><pre>{cfg}</pre></details>")
+
+
+def build(results: str, plan: Mapping[str, Any], provenance: str, title: str,
+          template: str | Path = REPORT_TEMPLATE) -> tuple[str, dict[str, Any]]:
+    """(HTML text, summary) of a finished run under ``results``."""
+    lay = Layout(results)
+    prov = _json(provenance)
+    engine = (prov["culsm"]["version"] or "culsm (version unknown)").splitlines()[0]
+    summary: dict[str, Any] = {"title": title, "created_utc": prov["created_utc"], "commit": prov["git"]["commit"],
+                               "culsm": engine, "machine": prov["machine"], "scenes": {},
+                               "notes": list(plan.get("notes", []))}
+    sections: list[tuple[str, str, str]] = []
+    for name, info in plan["scenes"].items():
+        desc = f'<p class="note">{html.escape(info["description"])}</p>' if info.get("description") else ""
+        body = (oscillator_section(name, lay, summary) if info["kind"] == "oscillator"
+                else lattice_section(name, info, lay, summary))
+        sections.append((f"scene-{name}", f"Scene {name}", desc + body))
+    if plan.get("bench"):
+        sections.append(("bench", "Wall time", bench_section(lay, summary)))
+    if plan.get("sweep"):
+        sections.append(("sweep", "Sweep", sweep_section(lay, summary)))
+    sections.append(("provenance", "Provenance", provenance_section(prov)))
+    checks = [{"scene": n, **c} for n, s in summary["scenes"].items() for c in s["checks"]]
+    summary["checks"] = checks
+    summary["all_checks_passed"] = all(c["passed"] for c in checks)
+    head = "<h2 id=\"checks\">Checks</h2>" + (table(checks, ["scene", "name", "value", "tolerance", "passed"])
+                                               if checks else '<p class="note">no checks configured</p>')
+    if summary["notes"]:
+        head += "".join(f'<p class="note">{html.escape(n)}</p>' for n in summary["notes"])
+    body = head + "".join(f'<h2 id="{sid}">{html.escape(t)}</h2>\n{b}\n' for sid, t, b in sections)
+    toc = '<a href="#checks">Checks</a>' + "".join(f'<a href="#{sid}">{html.escape(t)}</a>' for sid, t, _ in sections)
+    subtitle = (f"commit {fmt(prov['git']['commit'])} · {fmt(engine)} · "
+                f"{fmt(prov['machine']['hostname'])} · {prov['created_utc']} · "
+                f"{sum(1 for c in checks if c['passed'])}/{len(checks)} checks passed")
+    page = string.Template(Path(template).read_text(encoding="utf-8")).substitute(
+        title=html.escape(title), subtitle=subtitle, toc=toc, body=body)
+    return page, summary
+
+
+def report_step(inputs: Any, provenance: str, template: str, html_out: str, summary_out: str, results: str,
+                plan: Mapping[str, Any], title: str) -> None:
+    """Rule ``report``: RESULTS/report/report.html and summary.json."""
+    page, summary = build(results, plan, provenance, title, template)
+    Path(html_out).write_text(page, encoding="utf-8")
+    Path(summary_out).write_text(json.dumps(summary, indent=2, default=float) + "\n", encoding="utf-8")
+
+
+def plan_for_report(plan) -> dict[str, Any]:
+    """The JSON-able part of a :class:`~imagemech.pipeline.config.Plan` the report needs."""
+    return {
+        "scenes": {n: {"kind": s["kind"], "description": s["description"], "segmented": n in plan.segmented,
+                       "twin": n in plan.twins, "fields": [strain_label(e) for e in plan.fields.get(n, ())]}
+                   for n, s in plan.scenes.items()},
+        "bench": bool(plan.bench), "sweep": plan.has_sweep, "notes": list(plan.notes),
+    }

@@ -1,0 +1,219 @@
+"""The imagemech :class:`~imagemech.scene.Scene` of a scene config, stored as ``scene.json``.
+
+``scene.json`` holds two mappings: ``scene``, in the layout of
+:func:`imagemech.scene.scene_from_mapping` (what both engines run: CuLSM directly, LAMMPS through
+the matched input), and ``analysis``, what the later stages need to read the run (clamp types,
+gauge length, cross-section, strain per step, the dump steps of the requested fields and crack
+pattern, the stiff spring constant for the modulus check).
+
+Loading: the two clamp types move apart along the axis, each at strain_rate x gauge / 2, where
+the gauge length is the free length between the clamps (innermost clamp rows); the grip strain
+(d_upper - d_lower) / gauge then equals strain_rate x time exactly.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from imagemech.pipeline.config import steps_of, strain_label, strain_per_step
+
+DUMP_PATTERN = "dumps/dump.%d"
+THERMO_FILE = "thermo.csv"
+FINAL_DATA = "final.data"
+BASE_COLUMNS = ("id", "type", "x", "y")
+STRESS_COLUMNS = ("sxx", "syy", "sxy")
+ALL_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "sxx", "syy", "szz", "sxy", "sxz", "syz")
+MAX_DUMPS = 200  # beyond this many dumps the requested steps are rounded to a coarser grid
+
+
+def step_at(strain: float, per_step: float, steps: int) -> int:
+    """Nearest step to a grip strain, within [0, steps]."""
+    return int(min(max(round(strain / per_step), 0), steps))
+
+
+def dump_interval(needed: list[int], steps: int, every: int | None) -> int | None:
+    """Steps between dumps: ``every`` if given, else the gcd of the needed steps (not too fine)."""
+    if every is not None:
+        return int(every)
+    needed = [s for s in needed if s > 0]
+    if not needed:
+        return None
+    g = 0
+    for s in needed:
+        g = math.gcd(g, s)
+    return max(g, steps // MAX_DUMPS, 1)
+
+
+def nearest_dump(step: int, every: int, steps: int) -> int:
+    return int(min(round(step / every) * every, (steps // every) * every))
+
+
+def dump_columns(extra: list[str], fields: bool) -> tuple[str, ...]:
+    wanted = set(BASE_COLUMNS) | set(extra) | (set(STRESS_COLUMNS) if fields else set())
+    return tuple(c for c in ALL_COLUMNS if c in wanted)
+
+
+def gauge_length(x: np.ndarray, types: np.ndarray, lower: int, upper: int, axis: int) -> float:
+    """Free length between the clamps: innermost upper-clamp row minus innermost lower-clamp row."""
+    lo, hi = x[types == lower, axis], x[types == upper, axis]
+    if lo.size == 0 or hi.size == 0:
+        raise ValueError(f"clamp types {lower} and {upper} need particles")
+    return float(hi.min() - lo.max())
+
+
+def cross_section(x: np.ndarray, axis: int, spacing: float, lattice: str) -> float:
+    """Width normal to the axis: particle extent plus one row spacing (N rows x row spacing).
+
+    Triangular lattices have their rows along x (row spacing sqrt(3)/2 a across x loading, a
+    across y loading); square lattices a.
+    """
+    other = 1 - axis
+    row = spacing * (math.sqrt(3.0) / 2.0 if (lattice == "triangular" and axis == 0) else 1.0)
+    return float(np.ptp(x[:, other]) + row)
+
+
+def _spring_style(cfg_springs: list[Mapping[str, Any]], phases: list[int], shell: int) -> str:
+    for sp in cfg_springs:
+        if sorted(sp["phases"]) == sorted(phases) and sp["shell"] == shell:
+            return str(sp["style"])
+    return "leb"
+
+
+def _seeds(cfg: Mapping[str, Any], images: Mapping[str, Any]) -> dict[str, int]:
+    seeds: dict[str, int] = {}
+    if "generator" in cfg:
+        seeds["generator"] = int(cfg["generator"]["params"].get("seed", 0))
+    if "image" in cfg:
+        name = cfg["image"]["generated"]
+        if name is not None:
+            seeds["image"] = int(images[name]["seed"])
+        if cfg["segment"]["method"] == "kmeans":
+            seeds["kmeans"] = int(cfg["segment"]["seed"])
+    return seeds
+
+
+def lattice_scene(name: str, cfg: Mapping[str, Any], data: str, springs: str,
+                  images: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """scene.json content of a lattice scene, from its model files."""
+    from imagemech.io.datafile import read_data
+
+    side = json.loads(Path(springs).read_text(encoding="utf-8"))
+    if not side.get("clamps"):
+        raise ValueError(f"{springs}: the model has no clamps")
+    lower, upper = int(side["clamps"]["lower_type"]), int(side["clamps"]["upper_type"])
+    d = read_data(data)
+    axis_name = cfg["loading"]["axis"]
+    axis = "xy".index(axis_name)
+    gauge = gauge_length(d.x, d.types, lower, upper, axis)
+    spacing = float(cfg["lattice"]["spacing"])
+    width = cross_section(d.x, axis, spacing, cfg["lattice"]["kind"])
+    rate, per_step, steps = float(cfg["loading"]["strain_rate"]), strain_per_step(cfg), steps_of(cfg)
+    v = rate * gauge / 2.0
+    across = 0.0 if cfg["loading"]["transverse"] == "fixed" else None
+
+    def velocity(sign: float) -> list[float | None]:
+        vel: list[float | None] = [across, across, None]
+        vel[axis] = sign * v
+        return vel
+
+    out = cfg["outputs"]
+    field_strains = [float(e) for e in out["fields"]["strains"]]
+    needed = [step_at(e, per_step, steps) for e in field_strains]
+    if out["crack_strain"] is not None:
+        needed.append(step_at(float(out["crack_strain"]), per_step, steps))
+    every = dump_interval(needed, steps, out["dumps"]["every"])
+    dumps = []
+    if every is not None:
+        dumps.append({"pattern": DUMP_PATTERN, "every": every,
+                      "columns": list(dump_columns(list(out["dumps"]["columns"]), bool(field_strains)))})
+    springs_map = {}
+    k11 = None
+    for bt in side["bond_types"]:
+        style = _spring_style(list(cfg["springs"]), bt["phases"], bt["shell"])
+        springs_map[str(bt["type"])] = {"style": style, "k": bt["K"], "r0": bt["R0"], "rc": bt["RC"]}
+        if sorted(bt["phases"]) == [1, 1] and bt["shell"] == 1:
+            k11 = float(bt["K"])
+    scene = {
+        "data_file": str(Path(data).resolve()),
+        "springs": springs_map,
+        "dt": float(cfg["dt"]),
+        "steps": steps,
+        "masses": {str(t["type"]): float(t["mass"]) for t in side["atom_types"]},
+        "clamps": [{"type": lower, "velocity": velocity(-1.0)}, {"type": upper, "velocity": velocity(1.0)}],
+        "damping": float(cfg["damping"]),
+        "dumps": dumps,
+        "thermo_every": int(cfg["thermo_every"]),
+        "thermo_file": THERMO_FILE,
+        "halt_failure": cfg["loading"]["halt_failure"],
+        "write_data": FINAL_DATA,
+        "dimension": 2,
+    }
+    crack = out["crack_strain"]
+    analysis = {
+        "name": name, "kind": "lattice", "axis": axis_name, "lower": lower, "upper": upper,
+        "gauge_length": gauge, "width": width, "spacing": spacing, "strain_per_step": per_step,
+        "strain_rate": rate, "steps": steps, "dump_every": every,
+        "field_steps": {strain_label(e): nearest_dump(s, every, steps) for e, s in zip(field_strains, needed)}
+        if every else {},
+        "crack_strain": crack,
+        "crack_step": nearest_dump(step_at(float(crack), per_step, steps), every, steps)
+        if (crack is not None and every) else None,
+        "k11": k11, "lattice": cfg["lattice"]["kind"], "natoms": d.natoms, "nbonds": d.nbonds,
+        "fit_window": cfg["analysis"]["fit_window"], "failure_fraction": cfg["analysis"]["failure_fraction"],
+        "strain_cutoff": out["fields"]["strain_cutoff"], "bins": out["fields"]["bins"],
+        "checks": dict(cfg["checks"]), "lammps_twin": bool(out["lammps_twin"]),
+        "seeds": _seeds(cfg, images or {}), "description": cfg["description"],
+    }
+    return {"scene": scene, "analysis": analysis}
+
+
+def oscillator_scene(name: str, cfg: Mapping[str, Any], data: str) -> dict[str, Any]:
+    """scene.json content of the two-particle oscillator (type 2 held at the origin)."""
+    osc = cfg["oscillator"]
+    steps = steps_of(cfg)
+    every = int(osc["every"])
+    scene = {
+        "data_file": str(Path(data).resolve()),
+        # the spring must not break: RC far beyond any stretch of the motion
+        "springs": {"1": {"style": "leb", "k": float(osc["k"]), "r0": float(osc["r0"]),
+                          "rc": float(osc["r0"]) + 100.0 * abs(float(osc["x0"]) - float(osc["r0"]))}},
+        "dt": float(osc["dt"]), "steps": steps,
+        "masses": {"1": float(osc["mass"]), "2": float(osc["mass"])},
+        "clamps": [{"type": 2, "velocity": [0.0, 0.0, None]}],
+        "dumps": [{"pattern": DUMP_PATTERN, "every": every, "columns": ["id", "type", "x", "y", "vx", "vy"]}],
+        "thermo_every": every, "thermo_file": THERMO_FILE, "write_data": FINAL_DATA, "dimension": 2,
+    }
+    analysis = {"name": name, "kind": "oscillator", "steps": steps, "dump_every": every,
+                "oscillator": dict(osc), "checks": dict(cfg["checks"]), "natoms": 2, "nbonds": 1,
+                "seeds": {}, "description": cfg["description"]}
+    return {"scene": scene, "analysis": analysis}
+
+
+def scene_step(name: str, cfg: Mapping[str, Any], data: str, out: str, springs: Any = None,
+               images: Mapping[str, Any] | None = None) -> None:
+    """Rule ``scene``: write scene.json; the Scene is built once to check it."""
+    if cfg["kind"] == "oscillator":
+        doc = oscillator_scene(name, cfg, data)
+    else:
+        sp = springs if isinstance(springs, str) else str(springs[0])
+        doc = lattice_scene(name, cfg, data, sp, images)
+    load_scene(doc)  # raises SceneError naming the problem
+    Path(out).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+
+
+def load_scene(doc: Mapping[str, Any] | str | Path):
+    """The Scene of a scene.json document (or path)."""
+    from imagemech.scene import scene_from_mapping
+
+    if not isinstance(doc, Mapping):
+        doc = json.loads(Path(doc).read_text(encoding="utf-8"))
+    return scene_from_mapping(doc["scene"])
+
+
+def load_analysis(path: str | Path) -> dict[str, Any]:
+    return json.loads(Path(path).read_text(encoding="utf-8"))["analysis"]

@@ -1,0 +1,67 @@
+"""One table and plots over a parameter grid: a row per grid point, a column per axis and property."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+PROPERTIES = ("youngs_modulus", "tensile_strength", "toughness", "failure_strain", "strain_at_peak")
+
+
+def sweep_table(points: Mapping[str, Mapping[str, Any]], results: Sequence[str]) -> pd.DataFrame:
+    rows = []
+    for path in results:
+        scene = Path(path).parent.parent.name  # RESULTS/scenes/<scene>/properties/properties.json
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+        row: dict[str, Any] = {"scene": scene, **points[scene]}
+        row.update({k: doc["properties"][k] for k in PROPERTIES})
+        row.update({"modulus_ratio": doc["modulus_ratio"], "natoms": doc["natoms"], "broken_final": doc["broken_final"],
+                    "halted": doc["halted"], "final_strain": doc["final_strain"]})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def sweep_figure(df: pd.DataFrame, axes_labels: Sequence[str], path: str) -> None:
+    """For each axis with more than one value: mean (and spread over the other axes) of modulus,
+    strength and toughness; a log axis where the values span a decade or more."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    props = ("youngs_modulus", "tensile_strength", "toughness")
+    labels = [a for a in axes_labels if df[a].nunique() > 1] or list(axes_labels[:1])
+    fig, axes = plt.subplots(len(props), len(labels), figsize=(3.6 * len(labels), 2.6 * len(props)), squeeze=False)
+    for j, label in enumerate(labels):
+        numeric = pd.api.types.is_numeric_dtype(df[label])
+        for i, prop in enumerate(props):
+            ax = axes[i, j]
+            g = df.groupby(label)[prop].agg(["mean", "min", "max"]).sort_index()
+            x = g.index.to_numpy(dtype=float) if numeric else np.arange(len(g), dtype=float)
+            ax.errorbar(x, g["mean"], yerr=[g["mean"] - g["min"], g["max"] - g["mean"]], fmt="o-", capsize=3)
+            if numeric and x.min() > 0 and x.max() / x.min() >= 10:
+                ax.set_xscale("log")
+            if not numeric:
+                ax.set_xticks(x, [str(v) for v in g.index])
+            if i == len(props) - 1:
+                ax.set_xlabel(label)
+            if j == 0:
+                ax.set_ylabel(prop.replace("_", " "), fontsize=8)
+    fig.suptitle("Sweep: mean over the other axes, bars from min to max", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
+def sweep_step(points: Mapping[str, Mapping[str, Any]], axes: Sequence[str], results: Sequence[str],
+               table: str, plot: str) -> None:
+    """Rule ``sweep_table``: aggregate the grid's properties into one table and plots."""
+    from imagemech.analysis.tables import write_table
+
+    df = sweep_table(points, [str(p) for p in results])
+    write_table(df, table)
+    sweep_figure(df, list(axes), plot)

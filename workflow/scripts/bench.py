@@ -1,0 +1,4 @@
+# Rule bench: imagemech.pipeline.bench.bench_step (log, inputs, outputs and params passed by name).
+from imagemech.pipeline.smk import call
+
+call(snakemake, "imagemech.pipeline.bench:bench_step")  # noqa: F821 (snakemake is injected)

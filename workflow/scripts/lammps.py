@@ -1,0 +1,4 @@
+# Rule lammps: imagemech.pipeline.runs.lammps_step (log, inputs, outputs and params passed by name).
+from imagemech.pipeline.smk import call
+
+call(snakemake, "imagemech.pipeline.runs:lammps_step")  # noqa: F821 (snakemake is injected)

@@ -1,0 +1,4 @@
+# Rule oscillator: imagemech.pipeline.oscillator.oscillator_step (log, inputs, outputs and params passed by name).
+from imagemech.pipeline.smk import call
+
+call(snakemake, "imagemech.pipeline.oscillator:oscillator_step")  # noqa: F821 (snakemake is injected)

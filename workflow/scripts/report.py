@@ -1,0 +1,4 @@
+# Rule report: imagemech.pipeline.report.report_step (log, inputs, outputs and params passed by name).
+from imagemech.pipeline.smk import call
+
+call(snakemake, "imagemech.pipeline.report:report_step")  # noqa: F821 (snakemake is injected)

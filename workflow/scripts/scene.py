@@ -1,0 +1,4 @@
+# Rule scene: imagemech.pipeline.scenes.scene_step (log, inputs, outputs and params passed by name).
+from imagemech.pipeline.smk import call
+
+call(snakemake, "imagemech.pipeline.scenes:scene_step")  # noqa: F821 (snakemake is injected)

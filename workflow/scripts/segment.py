@@ -1,0 +1,4 @@
+# Rule segment: imagemech.pipeline.model.segment_step (log, inputs, outputs and params passed by name).
+from imagemech.pipeline.smk import call
+
+call(snakemake, "imagemech.pipeline.model:segment_step")  # noqa: F821 (snakemake is injected)
