@@ -1,14 +1,16 @@
 # Set-up, build and test entry points. `make run` and `make test` do everything on a fresh machine
-# with Python 3.11, a C++17 compiler and CMake; CUDA is used when nvcc is found.
+# with Python 3.11, a C++17 compiler and CMake; CUDA is used when nvcc is found. The workflow
+# targets build the engine themselves (a Snakemake rule), so they depend only on `setup`.
 PYTHON ?= python3.11
 VENV   := .venv
 BIN    := $(VENV)/bin
 JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
 CULSM_CUDA ?= AUTO
 CORES  ?= 2
+CONFIG ?= config/config.yaml
 CMAKE_FLAGS ?=
 
-.PHONY: all setup engine engine-asan run test test-engine test-python test-corpus fuzz bench clean
+.PHONY: all setup engine engine-asan run paper sweep workflow-lint test test-engine test-python test-corpus fuzz bench clean
 
 all: engine
 
@@ -30,8 +32,17 @@ engine-asan:
 	cmake -S . -B build-asan -DCULSM_CUDA=OFF -DCULSM_SANITIZE=address,undefined -DCMAKE_BUILD_TYPE=RelWithDebInfo
 	cmake --build build-asan -j$(JOBS)
 
-run: setup engine
-	$(BIN)/snakemake --cores $(CORES) --configfile config/config.yaml
+run: setup
+	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG)
+
+paper: setup
+	$(BIN)/snakemake --cores $(CORES) --configfile config/paper.yaml
+
+sweep: setup
+	$(BIN)/snakemake --cores $(CORES) --configfile config/sweep.yaml
+
+workflow-lint: setup
+	$(BIN)/snakemake --lint
 
 test: setup engine engine-asan test-engine test-corpus test-python
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import subprocess
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,21 +88,26 @@ class CulsmRun:
 
 def run_culsm(script_text: str, workdir: Path | str, *, name: str = "in.culsm",
               backend: str = "cpu", threads: int | None = None, timeout_s: float | None = None,
-              binary: Path | None = None) -> CulsmRun:
-    """Write ``script_text`` to ``workdir/name`` and run ``culsm --quiet ... name`` in ``workdir``."""
+              binary: Path | None = None, quiet: bool = True, extra_args: Sequence[str] = (),
+              env: Mapping[str, str] | None = None) -> CulsmRun:
+    """Write ``script_text`` to ``workdir/name`` and run ``culsm [--quiet] ... name`` in ``workdir``.
+
+    ``quiet=False`` keeps the thermo table and the per-run "Loop time" lines in ``stdout``;
+    ``extra_args`` go before the script name; ``env`` replaces the environment (default: inherited).
+    """
     exe = Path(binary).resolve() if binary is not None else find_culsm()
     workdir = Path(workdir).resolve()
     workdir.mkdir(parents=True, exist_ok=True)
     script = workdir / name
     script.write_text(script_text, encoding="utf-8")
-    cmd = [str(exe), "--quiet", "--backend", backend]
+    cmd = [str(exe), *(["--quiet"] if quiet else []), "--backend", backend]
     if threads is not None:
         cmd += ["--threads", str(threads)]
-    cmd.append(script.name)
+    cmd += [*extra_args, script.name]
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout_s,
-                              check=False)
+                              check=False, env=None if env is None else dict(env))
     except subprocess.TimeoutExpired as exc:
         raise CulsmTimeoutError(f"{script}: culsm did not finish within {timeout_s} s", -1) from exc
     wall = time.perf_counter() - t0

@@ -55,7 +55,8 @@ class DumpFrame:
 
     @property
     def positions(self) -> np.ndarray:
-        return self.array("x", "y", "z")
+        """(N, 3) x, y, z; (N, 2) for a dump of a 2D scene written without the z column."""
+        return self.array("x", "y", "z") if self.has("z") else self.array("x", "y")
 
     @property
     def natoms(self) -> int:

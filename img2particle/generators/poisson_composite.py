@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.stats import qmc
 
 from ..errors import ParameterError
 from ..phase_field import PhaseField
@@ -74,6 +73,7 @@ def poisson_composite(p: PoissonCompositeParams) -> tuple[PhaseField, dict[str, 
     shape = grid_shape(p.lx, p.ly, p.pixel_size)
     rng = np.random.default_rng(p.seed)
     min_distance = 2.0 * p.radius + p.gap
+    from scipy.stats import qmc  # local: scipy.stats costs ~2 s to import
     engine = qmc.PoissonDisk(2, radius=min_distance, l_bounds=[0.0, 0.0], u_bounds=[p.lx, p.ly], rng=rng)
     candidates = engine.fill_space()
     candidates = candidates[rng.permutation(candidates.shape[0])]

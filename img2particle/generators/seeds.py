@@ -12,7 +12,6 @@ import math
 from typing import Literal
 
 import numpy as np
-from scipy.stats import qmc
 
 SeedStyle = Literal["poisson", "hexagonal", "square", "random", "fibonacci"]
 STYLES: tuple[str, ...] = ("poisson", "hexagonal", "square", "random", "fibonacci")
@@ -39,6 +38,7 @@ def seed_points(style: str, n: int, lx: float, ly: float, rng: np.random.Generat
         return _centred(np.column_stack([x.ravel(), (j * row).ravel()]), lx, ly)
     if style == "poisson":
         # maximal random packings reach ~0.55 disk coverage: radius 0.75 sqrt(A/n) gives > n points
+        from scipy.stats import qmc  # local: scipy.stats costs ~2 s to import
         engine = qmc.PoissonDisk(2, radius=0.75 * math.sqrt(lx * ly / n), l_bounds=[0, 0], u_bounds=[lx, ly], rng=rng)
         points = engine.fill_space()
         return points[rng.permutation(points.shape[0])[:n]]

@@ -78,3 +78,14 @@ def test_real_engine_missing_data_file_is_an_input_or_io_error(tmp_path, culsm_b
         run_culsm("read_data nope.data\n", tmp_path, binary=culsm_binary)
     assert "nope.data" in str(err.value)
     assert os.path.exists(tmp_path / "in.culsm")
+
+
+def test_run_culsm_verbose_passes_arguments_and_environment(tmp_path, culsm_binary, notched_data):
+    # quiet=False keeps the Loop time line; extra_args reach the engine; env replaces the environment.
+    import os
+
+    script = f"read_data {notched_data}\nbond 1 leb 1 1 1.5\nbond 2 leb 1 1 1.5\nbond 3 cut 1 1 1.5\nrun 0.05 5\n"
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    res = run_culsm(script, tmp_path, binary=culsm_binary, quiet=False, extra_args=["--progress"], env=env)
+    assert "Loop time of" in res.stdout
+    assert "ETA" in res.stderr
