@@ -42,10 +42,12 @@ def _types(side: Side) -> tuple[int, ...]:
 
 
 def clamp_separation(data: LatticeData, left: Side, right: Side, axis: str = "x") -> float:
-    """Initial distance along ``axis`` between the mean positions of the two gauge clamp types.
+    """Initial gauge length along ``axis``: the distance between the clamps' inner faces.
 
-    A side given as several types (e.g. grips moved affinely, one type per column) is gauged by
-    its first type.
+    Clamps are rigid, so only the lattice between the innermost clamp particles deforms; the
+    centroid distance would count half of each clamp's width and overestimate the modulus by
+    about clamp width / length. A side given as several types (e.g. grips moved affinely, one
+    type per column) is gauged by its first type.
     """
     a = "xyz".index(axis)
     tl, tr = _types(left)[0], _types(right)[0]
@@ -53,18 +55,22 @@ def clamp_separation(data: LatticeData, left: Side, right: Side, axis: str = "x"
     xr = data.x[data.types == tr, a]
     if xl.size == 0 or xr.size == 0:
         raise ValueError(f"{data.source}: clamp types {tl} and {tr} need particles")
-    return float(xr.mean() - xl.mean())
+    if xl.mean() > xr.mean():  # "left" is the one at larger coordinate: mirror
+        xl, xr = -xl, -xr
+    return float(xr.min() - xl.max())
 
 
 def lattice_cross_section(data: LatticeData, axis: str = "x", row_spacing: float | None = None) -> float:
     """Width normal to ``axis``: particle extent plus one row spacing (N rows x spacing).
 
-    ``row_spacing`` defaults to sqrt(3)/2 x median spring length (triangular lattice rows along
-    x, each owning one row spacing of height: N rows give exactly N x spacing).
+    ``row_spacing`` defaults to the triangular lattice's (rows along x, as img2particle lays
+    them): sqrt(3)/2 x median spring length across x loading, the spring length itself across y
+    loading (the particles of a row are one spacing apart). Square lattices: pass the spacing.
     """
     other = 1 if axis == "x" else 0
     if row_spacing is None:
-        row_spacing = 0.5 * np.sqrt(3.0) * float(np.median(data.bond_lengths()))
+        a = float(np.median(data.bond_lengths()))
+        row_spacing = 0.5 * np.sqrt(3.0) * a if axis == "x" else a
     return float(np.ptp(data.x[:, other]) + row_spacing)
 
 

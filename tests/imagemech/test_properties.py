@@ -146,3 +146,20 @@ def test_errors(homogeneous):
         stress_strain_from_thermo(th, 3, 4, length0=1.0, width=1.0)
     with pytest.raises(ValueError, match="need particles"):
         clamp_separation(d, 3, 9)
+
+
+def test_gauge_length_is_between_the_inner_faces_of_thick_clamps():
+    # Two-column rigid clamps (img2particle's default width): only the lattice between the inner
+    # clamp columns deforms, so L0 = inner face to inner face, not centroid to centroid.
+    d = triangular_lattice(LatticeSpec(nx=20, ny=4))
+    x = d.x[:, 0]
+    t = d.types.copy()
+    t[x < 1.6] = 3
+    t[x > x.max() - 1.6] = 4
+    d.types = t
+    inner_left, inner_right = x[t == 3].max(), x[t == 4].min()
+    assert clamp_separation(d, 3, 4) == pytest.approx(inner_right - inner_left)
+    assert clamp_separation(d, 4, 3) == pytest.approx(inner_right - inner_left)  # order does not matter
+    assert clamp_separation(d, 3, 4) < x[t == 4].mean() - x[t == 3].mean()
+    # Across y loading the width is the particle extent along x plus one in-row spacing.
+    assert lattice_cross_section(d, axis="y") == pytest.approx(np.ptp(x) + 1.0)
