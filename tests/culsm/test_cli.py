@@ -28,13 +28,15 @@ def test_usage_errors_exit_1(culsm_bin: Path, args: list[str]) -> None:
 
 
 def test_cuda_backend_without_gpu_is_a_usage_error(culsm_bin: Path, tmp_path: Path) -> None:
-    if "cuda" in culsm(culsm_bin, "--version").stdout.split("backends:")[1]:
-        pytest.skip("this culsm has CUDA; the no-GPU message is tested on builds without it")
+    version = culsm(culsm_bin, "--version").stdout
+    if "cuda devices:" in version and "cuda devices: 0" not in version:
+        pytest.skip("a GPU is present: --backend cuda is valid here (tests/culsm/test_gpu.cpp)")
     script = tmp_path / "in.s"
     script.write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nrun 1 10\n")
     res = culsm(culsm_bin, "--backend", "cuda", str(script))
     assert res.returncode == 1
-    assert "built without CUDA" in res.stderr
+    expected = "no CUDA device is available" if "cuda" in version.split("backends:")[1] else "built without CUDA"
+    assert expected in res.stderr, res.stderr
 
 
 def test_stability_warning_names_the_estimate(culsm_bin: Path, tmp_path: Path) -> None:

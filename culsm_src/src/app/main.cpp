@@ -49,6 +49,7 @@ culsm::Options parse_options(int argc, char** argv) {
     } else if (a == "--version") {
       std::printf("culsm %s (commit %s)\nbackends: cpu%s\n", CULSM_VERSION, CULSM_GIT_COMMIT,
                   culsm::cuda_compiled() ? " cuda" : "");
+      if (culsm::cuda_compiled()) std::printf("cuda devices: %d\n", culsm::cuda_device_count());
       std::exit(0);
     } else if (a == "--backend") {
       const std::string b = value();
