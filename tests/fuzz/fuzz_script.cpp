@@ -35,8 +35,14 @@ std::string scratch() {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string dir = scratch();
-  std::filesystem::current_path(dir);
+  // Relative output paths of the script land in the scratch folder; the fuzzer's own working
+  // directory is restored afterwards (it reads its corpus by relative paths).
+  const std::filesystem::path previous = std::filesystem::current_path();
+  std::filesystem::current_path(scratch());
+  struct Restore {
+    std::filesystem::path dir;
+    ~Restore() { std::filesystem::current_path(dir); }
+  } restore{previous};
   std::vector<std::string> lines;
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));
   for (std::string line; std::getline(in, line);) {
