@@ -22,12 +22,12 @@ endif()
 message(STATUS "CuLSM CUDA backend: ${culsm_use_cuda}")
 set(CULSM_HAVE_CUDA ${culsm_use_cuda} PARENT_SCOPE)
 
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                OUTPUT_VARIABLE CULSM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT CULSM_GIT_COMMIT)
-  set(CULSM_GIT_COMMIT "unknown")
-endif()
-configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
+set(culsm_version_header ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp)
+add_custom_target(culsm_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUTPUT=${culsm_version_header}
+          -DPROJECT_VERSION=${PROJECT_VERSION} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${culsm_version_header}
+  COMMENT "culsm version stamp")
 
 add_library(culsm_core STATIC
   src/app/commands.cpp
@@ -54,6 +54,7 @@ else()
   target_sources(culsm_core PRIVATE src/backend/cuda_unavailable.cpp)
 endif()
 target_include_directories(culsm_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_dependencies(culsm_core culsm_version)
 target_compile_features(culsm_core PUBLIC cxx_std_17)
 target_link_libraries(culsm_core PUBLIC OpenMP::OpenMP_CXX)
 
