@@ -52,10 +52,12 @@ for spec in 12000:20000 47000:20000 1000000:2000 4000000:1000; do
   steps=${spec##*:}
   data=$scenes/lat$n.data
   [ -f "$data" ] || python3 bench/throughput_lattice.py "$n" "$data" >/dev/null
-  for backend in cuda paper cpu; do
+  for backend in cuda two-pass paper cpu; do
     s=$steps
     [ "$backend" = cpu ] && s=$((steps / 10))
-    if [ "$backend" = paper ]; then
+    if [ "$backend" = two-pass ]; then
+      line=$(CULSM_CUDA_STEP=two-pass build-gpu/bin/culsm --backend cuda "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1)
+    elif [ "$backend" = paper ]; then
       line=$(build-gpu/bin/culsm_paper_scheme "$data" 1 1 1.05 0.1 "$s" 2>&1 | tail -1)
     else
       printf "read_data %s\ncreate_bonds 1 3 1 0.9 1.1\ncreate_bonds 1 1 1 0.9 1.1\ncreate_bonds 2 2 1 0.9 1.1\ncreate_bonds 3 3 1 0.9 1.1\ncreate_bonds 1 2 1 0.9 1.1\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1e-4 0 0\nrun 0.1 10\nrun 0.1 %d\n" \

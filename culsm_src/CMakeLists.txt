@@ -65,7 +65,12 @@ endif()
 # sqrt must not set errno and float conversions need not preserve FP-exception flags: otherwise
 # they count as side effects and the spring loop does not vectorise. Neither changes a result
 # (IEEE rounding stays; no -ffast-math).
-target_compile_options(culsm_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno -fno-trapping-math>)
+# No contraction of a * b + c into fused multiply-adds (GCC contracts by default even in ISO C++,
+# nvcc with --fmad=true): where the compiler fuses depends on the code path and on vectorisation,
+# so it would make the CPU and GPU backends, and the fused and two-pass steps, differ in the
+# last bit. With it off they give the same bits (tests: Determinism.*, Gpu.*).
+target_compile_options(culsm_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno -fno-trapping-math -ffp-contract=off>
+                                         $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
 target_compile_options(culsm_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${culsm_warnings}>
                                           $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-Wall,-Wextra,-Wno-unknown-pragmas>)
 if(CULSM_NATIVE)

@@ -2,6 +2,7 @@
 // gathered per particle in a fixed order and reductions use a fixed tree, with no atomics.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 
 #include "scenes.hpp"
@@ -81,4 +82,26 @@ TEST(Determinism, SplitRunsEqualOneRun) {
   test::run_script(test::pulled_lattice(dir, one, 41, 23, kSpring, 0.05) + "run 0.1 2000\n");
   test::run_script(test::pulled_lattice(dir, two, 41, 23, kSpring, 0.05) + "run 0.1 700\nrun 0.1 1300\n");
   EXPECT_EQ(test::read_file(two + "/d.2000"), test::read_file(one + "/d.2000"));
+}
+
+TEST(Determinism, FusedStepGivesTheTwoPassStepsBits) {
+  // The GPU's fused step (each spring evaluated at both ends, SlotModel) run on the CPU against
+  // the two-pass step, through fracture: same dumps and thermo rows to the last bit.
+  const std::string dir = test::scratch_dir("det_fused");
+  const std::string two = dir + "/two", fused = dir + "/fused";
+  fs::create_directories(two);
+  fs::create_directories(fused);
+  test::run_script(test::pulled_lattice(dir, two, 41, 23, kSpring, 0.05) + "run 0.1 700\nrun 0.1 1300\n",
+                   BackendChoice::cpu, 2);
+  ::setenv("CULSM_CPU_STEP", "fused", 1);
+  const Session s = test::run_script(test::pulled_lattice(dir, fused, 41, 23, kSpring, 0.05) +
+                                     "run 0.1 700\nrun 0.1 1300\n", BackendChoice::cpu, 2);
+  ::unsetenv("CULSM_CPU_STEP");
+  ASSERT_NE(s.provenance.find("fused"), std::string::npos) << s.provenance;
+  for (int step = 0; step <= 2000; step += 250) {
+    const std::string name = "/d." + std::to_string(step);
+    EXPECT_EQ(test::read_file(fused + name), test::read_file(two + name)) << "dump at step " << step;
+  }
+  EXPECT_EQ(thermo_rows(fused + "/thermo.csv"), thermo_rows(two + "/thermo.csv"));
+  EXPECT_GT(test::read_thermo(two + "/thermo.csv").at("broken").back(), 10.0);
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <sstream>
 
@@ -92,4 +93,28 @@ TEST(Gpu, BreaksLikeTheCpu) {
   while (tg.at("broken")[first_g] == 0) ++first_g;
   EXPECT_EQ(first_c, first_g);
   EXPECT_EQ(tc.at("broken")[first_c], tg.at("broken")[first_g]);
+}
+
+TEST(Gpu, FusedStepGivesTheTwoPassStepsBitsAndTheCpusThroughFracture) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // The GPU's fused step against its two-pass step and against the CPU backend, through
+  // fracture: with no contraction into FMAs (culsm_src/CMakeLists.txt) all three give the same bits.
+  const std::string dir = test::scratch_dir("gpu_fused");
+  for (const char* b : {"fused", "two", "cpu"}) fs::create_directories(dir + "/" + b);
+  const std::string run = "run 0.1 2000\n";
+  const Session f = test::run_script(test::pulled_lattice(dir, dir + "/fused", 41, 23, "leb 1 1 1.05", 0.05) + run,
+                                     BackendChoice::cuda);
+  ::setenv("CULSM_CUDA_STEP", "two-pass", 1);
+  const Session t = test::run_script(test::pulled_lattice(dir, dir + "/two", 41, 23, "leb 1 1 1.05", 0.05) + run,
+                                     BackendChoice::cuda);
+  ::unsetenv("CULSM_CUDA_STEP");
+  test::run_script(test::pulled_lattice(dir, dir + "/cpu", 41, 23, "leb 1 1 1.05", 0.05) + run, BackendChoice::cpu);
+  ASSERT_NE(f.provenance.find("fused"), std::string::npos) << f.provenance;
+  ASSERT_NE(t.provenance.find("two-pass"), std::string::npos) << t.provenance;
+  for (int step = 0; step <= 2000; step += 250) {
+    const std::string name = "/d." + std::to_string(step);
+    EXPECT_EQ(test::read_file(dir + "/fused" + name), test::read_file(dir + "/two" + name)) << "step " << step;
+    EXPECT_EQ(test::read_file(dir + "/fused" + name), test::read_file(dir + "/cpu" + name)) << "step " << step;
+  }
+  EXPECT_GT(test::read_thermo(dir + "/fused/thermo.csv").at("broken").back(), 10.0);
 }

@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <utility>
 
 #include "backend/backend.hpp"
 #include "backend/device_arrays.hpp"
@@ -40,7 +43,9 @@ class CpuBackend final : public Backend {
   // the results do not depend on the count.
   explicit CpuBackend(int threads) : requested_(threads), threads_(threads > 0 ? threads : omp_get_max_threads()) {}
 
-  std::string describe() const override { return "cpu threads " + std::to_string(threads_); }
+  std::string describe() const override {
+    return "cpu threads " + std::to_string(threads_) + (fused_ ? " fused" : "");
+  }
 
   void load(const System& sys) override {
     model_ = flatten(sys);
@@ -49,11 +54,17 @@ class CpuBackend final : public Backend {
       const int64_t useful = std::max<int64_t>(1, model_.n / kParticlesPerThread);
       threads_ = static_cast<int>(std::min<int64_t>(useful, omp_get_max_threads()));
     }
+    // The two-pass step (one square root per spring) is the faster one on CPUs. The fused step,
+    // the GPU's, can be asked for with CULSM_CPU_STEP=fused: the tests run it here to show that
+    // both steps give the same bits.
+    const char* step = std::getenv("CULSM_CPU_STEP");
+    fused_ = step && std::strcmp(step, "fused") == 0 && build_slot_model(model_, slots_);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
       x_[c] = sys.x[c];
       v_[c] = sys.v[c];
       f_[c] = sys.f[c];
-      fs_[c].assign(static_cast<size_t>(model_.m) + 1, 0);
+      fs_[c].assign(fused_ ? 0 : static_cast<size_t>(model_.m) + 1, 0);
+      xn_[c].assign(fused_ ? static_cast<size_t>(model_.n) : 0, 0);
     }
     forces_valid_ = sys.forces_valid;
   }
@@ -136,6 +147,15 @@ class CpuBackend final : public Backend {
     p.dt = params_.dt;
     p.damping = params_.damping;
     p.runaway_v2 = model_.runaway_v2;
+    if (fused_) {
+      p.nbr = slots_.nbr.data();
+      p.word = slots_.word.data();
+      p.type_k = slots_.type_k.data();
+      p.type_r0 = slots_.type_r0.data();
+      p.type_code = slots_.type_code.data();
+      p.first_slot = slots_.first_slot.data();
+      for (int c = 0; c < D; ++c) p.xn[c] = xn_[c].data();
+    }
     return p;
   }
 
@@ -150,10 +170,47 @@ class CpuBackend final : public Backend {
     const int64_t n = p.n, m = p.m;
 #pragma omp parallel num_threads(threads_)
     {
-#pragma omp for simd schedule(simd : static)
-      for (int64_t s = 0; s < m; ++s) spring_body(p, s);
+      if (fused_) {
 #pragma omp for schedule(static)
-      for (int64_t i = 0; i < n; ++i) force_body(p, i);
+        for (int64_t i = 0; i < n; ++i) fused_force_body(p, i);
+#pragma omp for schedule(static)
+        for (int64_t s = 0; s < m; ++s) sync_code_body(p, s);
+      } else {
+#pragma omp for simd schedule(simd : static)
+        for (int64_t s = 0; s < m; ++s) spring_body(p, s);
+#pragma omp for schedule(static)
+        for (int64_t i = 0; i < n; ++i) force_body(p, i);
+      }
+    }
+  }
+
+  // The fused step (see kernel_data.hpp): drifted positions go to the other buffer, the buffers
+  // swap every step, and the result is copied home when the batch ends on the other one.
+  template <int D, int W>
+  void run_fused_steps(const KernelData<D>& shared, int64_t nsteps) {
+    const int64_t n = shared.n, m = shared.m;
+#pragma omp parallel num_threads(threads_)
+    {
+      KernelData<D> p = shared;
+#pragma omp for schedule(static)
+      for (int64_t i = 0; i < n; ++i) initial_body(p, i);
+      for (int64_t step = 0; step < nsteps; ++step) {
+        if (step + 1 < nsteps) {
+#pragma omp for schedule(static)
+          for (int64_t i = 0; i < n; ++i) fused_particle_body<D, W, StepEnd::fused_next_initial>(p, i);
+          for (int c = 0; c < D; ++c) std::swap(p.x[c], p.xn[c]);
+        } else {
+#pragma omp for schedule(static)
+          for (int64_t i = 0; i < n; ++i) fused_particle_body<D, W, StepEnd::final_only>(p, i);
+        }
+      }
+      if (p.x[0] != shared.x[0]) {
+#pragma omp for schedule(static)
+        for (int64_t i = 0; i < n; ++i)
+          for (int c = 0; c < D; ++c) shared.x[c][i] = p.x[c][i];
+      }
+#pragma omp for schedule(static)
+      for (int64_t s = 0; s < m; ++s) sync_code_body(p, s);
     }
   }
 
@@ -179,6 +236,7 @@ class CpuBackend final : public Backend {
 
   template <int D, int W>
   void run_steps_w(const KernelData<D>& shared, int64_t nsteps) {
+    if (fused_) return run_fused_steps<D, W>(shared, nsteps);
     const int64_t n = shared.n, m = shared.m;
 #pragma omp parallel num_threads(threads_)
     {
@@ -228,8 +286,10 @@ class CpuBackend final : public Backend {
   int threads_;
   FlatModel model_;
   RunParams params_;
-  std::array<std::vector<real>, 3> x_, v_, f_, fs_;
+  std::array<std::vector<real>, 3> x_, v_, f_, fs_, xn_;
   bool forces_valid_ = false;
+  bool fused_ = false;
+  SlotModel slots_;
 };
 
 }  // namespace

@@ -38,6 +38,7 @@ FlatModel flatten(const System& sys) {
   gather(sys.k, fm.k);
   gather(sys.r0, fm.r0);
   gather(sys.cutoff_code, fm.code);
+  gather(sys.stype, fm.stype);
   fm.adj = build_adjacency(fm.n, fm.si, fm.sj);
   fm.si.push_back(0);
   fm.sj.push_back(0);
@@ -48,6 +49,48 @@ FlatModel flatten(const System& sys) {
   for (int64_t i = 0; i < sys.n(); ++i)
     if (fm.fixed_mask[sys.type[i]] != 0) fm.fixed_particles.push_back(static_cast<int32_t>(i));
   return fm;
+}
+
+bool build_slot_model(const FlatModel& model, SlotModel& out) {
+  int32_t ntypes = 0;
+  for (const int32_t t : model.stype) ntypes = std::max(ntypes, t);
+  if (ntypes + 1 >= kSlotBroken) return false;
+  std::vector<real> k(ntypes + 1, 0), r0(ntypes + 1, 0), code(ntypes + 1, 0);
+  std::vector<bool> seen(ntypes + 1, false);
+  for (int64_t s = 0; s < model.m; ++s) {
+    const int32_t t = model.stype[s];
+    const real live = model.code[s];  // 0 when broken: its type's code comes from another spring
+    if (!seen[t]) {
+      k[t] = model.k[s];
+      r0[t] = model.r0[s];
+      seen[t] = true;
+    }
+    if (model.k[s] != k[t] || model.r0[s] != r0[t]) return false;
+    if (live != 0) {
+      if (code[t] != 0 && code[t] != live) return false;
+      code[t] = live;
+    }
+  }
+  const int64_t n = model.n, width = model.adj.width;
+  out.nbr.assign(static_cast<size_t>(width * n), 0);
+  out.word.assign(static_cast<size_t>(width * n), 0);
+  out.first_slot.assign(static_cast<size_t>(model.m), 0);
+  for (int64_t slot = 0; slot < width; ++slot)
+    for (int64_t i = 0; i < n; ++i) {
+      const int64_t at = slot * n + i;
+      const int32_t e = model.adj.entry[at], s = e >> 1;
+      if (s == model.m) {  // padding
+        out.nbr[at] = static_cast<int32_t>(i);
+        continue;
+      }
+      out.nbr[at] = (e & 1) ? model.si[s] : model.sj[s];
+      out.word[at] = model.stype[s] | (model.code[s] == 0 ? kSlotBroken : 0);
+      if ((e & 1) == 0) out.first_slot[s] = static_cast<int32_t>(at);
+    }
+  out.type_k = std::move(k);
+  out.type_r0 = std::move(r0);
+  out.type_code = std::move(code);
+  return true;
 }
 
 void FlatModel::unpermute_codes(const std::vector<real>& flat, std::vector<real>& out) const {

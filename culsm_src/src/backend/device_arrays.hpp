@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "backend/kernel_data.hpp"
 #include "model/system.hpp"
 #include "model/topology.hpp"
 
@@ -19,6 +20,7 @@ struct FlatModel {
   std::vector<real> mass, half_dt_over_m, v_fixed;  // per type (v_fixed: 3 per type)
   std::vector<int32_t> fixed_mask;
   std::vector<int32_t> si, sj;       // m + 1 (padding spring joins particle 0 to itself)
+  std::vector<int32_t> stype;        // m (spring type of each flat spring)
   std::vector<real> k, r0, code;     // m + 1 (padding: k = 0, code = 0: never engaged)
   std::vector<int32_t> fixed_particles;  // indices of particles with any prescribed component
   // Springs are reordered by their lower end so that both passes walk memory in particle order
@@ -37,6 +39,21 @@ struct FlatModel {
 };
 
 FlatModel flatten(const System& sys);
+
+// The fused step's view of the springs (kernel_data.hpp, fused_particle_body): per adjacency slot
+// the neighbour's index and a word holding the spring type and a broken flag, and per spring
+// type K, R0 and the cutoff code. Both ends of a spring hold their own flag and set it in the same
+// step, because they evaluate the same r^2 from the same positions. Per slot that is 8 bytes
+// instead of 32 (entry, other end, K, R0, code), which is what makes one pass over memory per
+// step pay. Possible when every spring of a type has the type's K, R0 and RC (not lecs, whose R0 is
+// per spring): build_slot_model returns false otherwise and the backend keeps the two-pass step.
+struct SlotModel {
+  std::vector<int32_t> nbr;    // width * n, slot-major; padding slots point at the particle itself
+  std::vector<int32_t> word;   // width * n: spring type | kSlotBroken; padding: type 0 (never engaged)
+  std::vector<real> type_k, type_r0, type_code;  // per spring type; type 0 is the padding type
+  std::vector<int32_t> first_slot;  // m: the flat slot index (slot * n + i) of each spring's first end
+};
+bool build_slot_model(const FlatModel& model, SlotModel& out);
 
 // half_dt_over_m depends on dt, so it is filled at run setup.
 void set_time_step(FlatModel& model, real dt);

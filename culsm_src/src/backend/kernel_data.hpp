@@ -14,6 +14,15 @@
 // Bytes moved per step (float64, D dimensions, W slots, m springs, n particles):
 //   spring pass   m (4 + 4 + 8 + 8 + 8) + m 2 * 8 D (end positions, mostly cache hits) + m 8 D (store)
 //   particle pass n (8 D x + 8 D v) * 2 + n W (4 + 8 D) + n 4 (type)
+//
+// The fused step (fused_particle_body) does both passes in one: each particle evaluates its own
+// springs from its neighbours' positions (each spring is computed at both ends, which get
+// bitwise opposite forces because x_j - x_i = -(x_i - x_j) exactly) and writes the drifted
+// position into a second buffer, since its neighbours still read the current one. It gives the
+// same bits as the two-pass step and moves
+//   n (8 D x read + 8 D x' write + 16 D v + 4 type) + n W (4 neighbour + 4 spring word)
+// (plus neighbour positions, mostly cache hits): ~116 B per particle-step in 2D against ~330.
+// The GPU backend uses it where every spring of a type shares K, R0 and RC (SlotModel).
 #pragma once
 
 #include <cmath>
@@ -25,6 +34,9 @@
 #include "physics/virial.hpp"
 
 namespace culsm {
+
+// Spring word of a slot (SlotModel): the spring type in the low bits, this flag once broken.
+constexpr int32_t kSlotBroken = int32_t(1) << 30;
 
 template <int D>
 struct KernelData {
@@ -48,6 +60,15 @@ struct KernelData {
   real* code = nullptr;     // cutoff code (spring_law.hpp)
   real* fs[D] = {};         // spring force on its first end
   const int32_t* entry = nullptr;  // adjacency, slot-major (model/topology.hpp)
+  // Fused step only (SlotModel): per slot the neighbour and the spring word, per spring type
+  // K, R0 and cutoff code, and the buffer the drifted positions go to.
+  const int32_t* nbr = nullptr;
+  int32_t* word = nullptr;
+  const real* type_k = nullptr;
+  const real* type_r0 = nullptr;
+  const real* type_code = nullptr;
+  const int32_t* first_slot = nullptr;
+  real* xn[D] = {};
   real dt = 0;
   real damping = 0;
   real runaway_v2 = INFINITY;  // squared speed that flags a blow-up (FlatModel::runaway_v2)
@@ -94,13 +115,14 @@ enum class StepEnd { final_only, fused_next_initial };
 
 // Particle pass body: forces, damping, final half kick; optionally the next initial half kick and
 // drift (identical arithmetic to running them as separate passes, so batching never changes bits).
-template <int D, int W, StepEnd End>
-CULSM_HD void particle_body(const KernelData<D>& p, int64_t i) {
+// The rest of a step once particle i's spring force is known: damping, final half kick and, for
+// fused_next_initial, the next initial half kick and drift into `xout` (p.x in place for the
+// two-pass step, p.xn for the fused one).
+template <int D, StepEnd End>
+CULSM_HD void finish_particle(const KernelData<D>& p, int64_t i, const real force[D], real* const* xout) {
   const int32_t t = p.type[i];
   const real h = p.half_dt_over_m[t];
   const int32_t mask = p.fixed_mask[t];
-  real force[D];
-  gather_spring_force<D, W>(p, i, force);
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) {
     real vc = p.v[c][i];
@@ -111,12 +133,69 @@ CULSM_HD void particle_body(const KernelData<D>& p, int64_t i) {
     if constexpr (End == StepEnd::fused_next_initial) {
       real xc = p.x[c][i];
       initial_integrate(xc, vc, fc, h, p.dt, fixed, vfix);
-      p.x[c][i] = xc;
+      xout[c][i] = xc;
     } else {
       p.f[c][i] = fc;
     }
     p.v[c][i] = vc;
   }
+}
+
+template <int D, int W, StepEnd End>
+CULSM_HD void particle_body(const KernelData<D>& p, int64_t i) {
+  real force[D];
+  gather_spring_force<D, W>(p, i, force);
+  finish_particle<D, End>(p, i, force, p.x);
+}
+
+// Fused step: particle i evaluates its springs (force and breaking rule) from the current
+// positions p.x, in the same slot order as gather_spring_force, so the sums are the same bits.
+template <int D, int W>
+CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) {
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) out[c] = 0;
+  const int width = W > 0 ? W : p.width;
+  CULSM_UNROLL
+  for (int slot = 0; slot < width; ++slot) {
+    const int64_t at = slot * p.n + i;
+    const int32_t j = p.nbr[at];
+    const int32_t w = p.word[at];
+    const int32_t t = w & (kSlotBroken - 1);
+    const real code = (w & kSlotBroken) ? real(0) : p.type_code[t];
+    real d[D];
+    real r2 = 0;
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) {
+      d[c] = p.x[c][j] - p.x[c][i];
+      r2 += d[c] * d[c];
+    }
+    const real fac = spring_force_factor(p.type_k[t], p.type_r0[t], code, r2);
+    if (next_cutoff_code(code, r2) != code) p.word[at] = w | kSlotBroken;  // the other end does the same
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) out[c] += fac * d[c];
+  }
+}
+
+template <int D, int W, StepEnd End>
+CULSM_HD void fused_particle_body(const KernelData<D>& p, int64_t i) {
+  real force[D];
+  gather_slot_force<D, W>(p, i, force);
+  finish_particle<D, End>(p, i, force, p.xn);
+}
+
+// Total force at the current state with the fused step's springs (run setup).
+template <int D>
+CULSM_HD void fused_force_body(const KernelData<D>& p, int64_t i) {
+  real force[D];
+  gather_slot_force<D, 0>(p, i, force);
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) p.f[c][i] = force[c] + damping_force(p.damping, p.v[c][i]);
+}
+
+// Per-spring cutoff codes from the slot flags, for the observers, checkpoints and output.
+template <int D>
+CULSM_HD void sync_code_body(const KernelData<D>& p, int64_t s) {
+  if (p.word[p.first_slot[s]] & kSlotBroken) p.code[s] = real(0);
 }
 
 // Total force at the current state without moving anything (run setup).

@@ -7,6 +7,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdlib>
+#include <cstring>
+#include <utility>
 #include <map>
 #include <string>
 #include <vector>
@@ -42,6 +45,32 @@ template <int D, int W, StepEnd End>
 __global__ void particle_kernel(KernelData<D> p) {
   const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
   if (i < p.n) particle_body<D, W, End>(p, i);
+}
+
+template <int D, int W, StepEnd End>
+__global__ void fused_kernel(KernelData<D> p) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i < p.n) fused_particle_body<D, W, End>(p, i);
+}
+
+template <int D>
+__global__ void fused_force_kernel(KernelData<D> p) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i < p.n) fused_force_body(p, i);
+}
+
+template <int D>
+__global__ void sync_code_kernel(KernelData<D> p) {
+  const int64_t s = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (s < p.m) sync_code_body(p, s);
+}
+
+// Positions home from the other buffer when a fused batch ends on it.
+template <int D>
+__global__ void copy_positions_kernel(KernelData<D> p, KernelData<D> from) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i >= p.n) return;
+  for (int c = 0; c < D; ++c) p.x[c][i] = from.x[c][i];
 }
 
 template <int D>
@@ -172,7 +201,9 @@ class CudaBackend final : public Backend {
     cudaStreamDestroy(stream_);
   }
 
-  std::string describe() const override { return "cuda device " + std::to_string(device_) + " (" + name_ + ")"; }
+  std::string describe() const override {
+    return "cuda device " + std::to_string(device_) + " (" + name_ + ")" + (fused_ ? " fused" : " two-pass");
+  }
 
   void load(const System& sys) override {
     model_ = flatten(sys);
@@ -182,7 +213,7 @@ class CudaBackend final : public Backend {
       x_[c].upload(sys.x[c], stream_);
       v_[c].upload(sys.v[c], stream_);
       f_[c].upload(sys.f[c], stream_);
-      fs_[c].resize(m1);
+      fs_[c].resize(m1);  // two-pass step only (released below for the fused one)
     }
     type_.upload(model_.type, stream_);
     mass_.upload(model_.mass, stream_);
@@ -196,6 +227,23 @@ class CudaBackend final : public Backend {
     code_.upload(model_.code, stream_);
     entry_.upload(model_.adj.entry, stream_);
     fixed_particles_.upload(model_.fixed_particles, stream_);
+    // The fused step where the springs allow it (SlotModel); CULSM_CUDA_STEP=two-pass forces the
+    // other one (for the benchmark's comparison).
+    const char* step = std::getenv("CULSM_CUDA_STEP");
+    const bool two_pass = step && std::strcmp(step, "two-pass") == 0;
+    fused_ = !two_pass && build_slot_model(model_, slots_);
+    if (fused_) {
+      nbr_.upload(slots_.nbr, stream_);
+      word_.upload(slots_.word, stream_);
+      type_k_.upload(slots_.type_k, stream_);
+      type_r0_.upload(slots_.type_r0, stream_);
+      type_code_.upload(slots_.type_code, stream_);
+      first_slot_.upload(slots_.first_slot, stream_);
+      for (int c = 0; c < model_.dim; ++c) {
+        xn_[c].resize(static_cast<size_t>(model_.n));
+        fs_[c].resize(0);
+      }
+    }
     reaction_.resize(3 * std::max<size_t>(1, model_.fixed_particles.size()));
     stress_.resize(0);
     partial_.resize(static_cast<size_t>(std::max<int64_t>(model_.n, model_.m) / kReduceBlock + 2));
@@ -211,8 +259,13 @@ class CudaBackend final : public Backend {
     half_dt_over_m_.upload(model_.half_dt_over_m, stream_);
     if (!forces_valid_) {
       dispatch([&](auto p) {
-        spring_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p);
-        force_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+        if (fused_) {
+          fused_force_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+          if (p.m > 0) sync_code_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p);
+        } else {
+          spring_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p);
+          force_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+        }
       });
       CULSM_CUDA_CHECK(cudaGetLastError());
       forces_valid_ = true;
@@ -316,6 +369,15 @@ class CudaBackend final : public Backend {
     p.dt = params_.dt;
     p.damping = params_.damping;
     p.runaway_v2 = model_.runaway_v2;
+    if (fused_) {
+      p.nbr = nbr_.get();
+      p.word = word_.get();
+      p.type_k = type_k_.get();
+      p.type_r0 = type_r0_.get();
+      p.type_code = type_code_.get();
+      p.first_slot = first_slot_.get();
+      for (int c = 0; c < D; ++c) p.xn[c] = xn_[c].get();
+    }
     return p;
   }
 
@@ -341,8 +403,23 @@ class CudaBackend final : public Backend {
   }
 
   // One batch: initial half step, nsteps - 1 fused steps, a final step; captured once per length.
+  // Fused batch: one kernel per step, positions ping-pong between the two buffers.
+  template <int D, int W>
+  void enqueue_fused_batch(const KernelData<D>& home, int64_t nsteps) {
+    KernelData<D> p = home;
+    initial_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+    for (int64_t s = 0; s + 1 < nsteps; ++s) {
+      fused_kernel<D, W, StepEnd::fused_next_initial><<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+      for (int c = 0; c < D; ++c) std::swap(p.x[c], p.xn[c]);
+    }
+    fused_kernel<D, W, StepEnd::final_only><<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+    if (p.x[0] != home.x[0]) copy_positions_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(home, p);
+    if (p.m > 0) sync_code_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(home);
+  }
+
   template <int D, int W>
   void enqueue_batch(const KernelData<D>& p, int64_t nsteps) {
+    if (fused_) return enqueue_fused_batch<D, W>(p, nsteps);
     initial_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
     for (int64_t s = 0; s < nsteps; ++s) {
       spring_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p);
@@ -384,8 +461,12 @@ class CudaBackend final : public Backend {
   // Refuses a scene that does not fit before allocating anything.
   void check_fits() const {
     const size_t n = static_cast<size_t>(model_.n), m = static_cast<size_t>(model_.m) + 1, D = static_cast<size_t>(model_.dim);
-    const size_t bytes = n * (3 * D * sizeof(real) + sizeof(int32_t) + model_.adj.width * sizeof(int32_t)) +
-                         m * (2 * sizeof(int32_t) + (3 + D) * sizeof(real)) + 6 * n * sizeof(real);
+    // Both steps' arrays, before either is chosen: particles (x, v, f, the fused step's second
+    // position buffer, type, adjacency, its slot words and neighbours), springs (ends, K, R0,
+    // code, the two-pass force), stress output.
+    const size_t W = static_cast<size_t>(model_.adj.width);
+    const size_t bytes = n * (4 * D * sizeof(real) + sizeof(int32_t) + 3 * W * sizeof(int32_t)) +
+                         m * (3 * sizeof(int32_t) + (3 + D) * sizeof(real)) + 6 * n * sizeof(real);
     size_t free_b = 0, total_b = 0;
     CULSM_CUDA_CHECK(cudaMemGetInfo(&free_b, &total_b));
     if (bytes > free_b)
@@ -399,7 +480,11 @@ class CudaBackend final : public Backend {
   FlatModel model_;
   RunParams params_;
   bool forces_valid_ = false;
-  std::array<DeviceBuffer<real>, 3> x_, v_, f_, fs_;
+  std::array<DeviceBuffer<real>, 3> x_, v_, f_, fs_, xn_;
+  bool fused_ = false;
+  SlotModel slots_;
+  DeviceBuffer<int32_t> nbr_, word_, first_slot_;
+  DeviceBuffer<real> type_k_, type_r0_, type_code_;
   DeviceBuffer<int32_t> type_, fixed_mask_, si_, sj_, entry_, fixed_particles_;
   DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, reaction_, stress_, partial_;
   DeviceBuffer<unsigned long long> counter_;
