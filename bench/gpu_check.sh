@@ -52,11 +52,11 @@ for spec in 12000:20000 47000:20000 1000000:2000 4000000:1000; do
   steps=${spec##*:}
   data=$scenes/lat$n.data
   [ -f "$data" ] || python3 bench/throughput_lattice.py "$n" "$data" >/dev/null
-  for backend in cuda two-pass paper cpu; do
+  for backend in cuda fused paper cpu; do
     s=$steps
     [ "$backend" = cpu ] && s=$((steps / 10))
-    if [ "$backend" = two-pass ]; then
-      line=$(CULSM_CUDA_STEP=two-pass build-gpu/bin/culsm --backend cuda "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1)
+    if [ "$backend" = fused ]; then
+      line=$(CULSM_CUDA_STEP=fused build-gpu/bin/culsm --backend cuda "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1)
     elif [ "$backend" = paper ]; then
       line=$(build-gpu/bin/culsm_paper_scheme "$data" 1 1 1.05 0.1 "$s" 2>&1 | tail -1)
     else
@@ -72,6 +72,9 @@ echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo
 data=$scenes/lat47000.data
 printf "read_data %s\ncreate_bonds 1 3 1 0.9 1.1\ncreate_bonds 1 1 1 0.9 1.1\ncreate_bonds 2 2 1 0.9 1.1\ncreate_bonds 3 3 1 0.9 1.1\ncreate_bonds 1 2 1 0.9 1.1\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1e-4 0 0\nthermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
   "$data" "$scenes" "$scenes" >"$scenes/in.cadence"
-start=$EPOCHREALTIME
-build-gpu/bin/culsm --backend cuda --quiet "$scenes/in.cadence"
-echo "paper cadence wall: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee "$OUT/cadence.txt"
+for step in two-pass fused; do
+  rm -f "$scenes"/d.*
+  start=$EPOCHREALTIME
+  CULSM_CUDA_STEP=$step build-gpu/bin/culsm --backend cuda --quiet "$scenes/in.cadence"
+  echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/cadence.txt"
+done

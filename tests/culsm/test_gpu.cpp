@@ -102,6 +102,7 @@ TEST(Gpu, FusedStepGivesTheTwoPassStepsBitsAndTheCpusThroughFracture) {
   const std::string dir = test::scratch_dir("gpu_fused");
   for (const char* b : {"fused", "two", "cpu"}) fs::create_directories(dir + "/" + b);
   const std::string run = "run 0.1 2000\n";
+  ::setenv("CULSM_CUDA_STEP", "fused", 1);
   const Session f = test::run_script(test::pulled_lattice(dir, dir + "/fused", 41, 23, "leb 1 1 1.05", 0.05) + run,
                                      BackendChoice::cuda);
   ::setenv("CULSM_CUDA_STEP", "two-pass", 1);

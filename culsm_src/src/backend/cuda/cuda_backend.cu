@@ -227,11 +227,12 @@ class CudaBackend final : public Backend {
     code_.upload(model_.code, stream_);
     entry_.upload(model_.adj.entry, stream_);
     fixed_particles_.upload(model_.fixed_particles, stream_);
-    // The fused step where the springs allow it (SlotModel); CULSM_CUDA_STEP=two-pass forces the
-    // other one (for the benchmark's comparison).
+    // CULSM_CUDA_STEP=fused selects the fused step where the springs allow it (SlotModel). It
+    // becomes the default once its GPU tests have passed on a GPU (bench/RESULTS.md); until then
+    // the two-pass step, validated on the H100, is.
     const char* step = std::getenv("CULSM_CUDA_STEP");
-    const bool two_pass = step && std::strcmp(step, "two-pass") == 0;
-    fused_ = !two_pass && build_slot_model(model_, slots_);
+    const bool want_fused = step && std::strcmp(step, "fused") == 0;
+    fused_ = want_fused && build_slot_model(model_, slots_);
     if (fused_) {
       nbr_.upload(slots_.nbr, stream_);
       word_.upload(slots_.word, stream_);
