@@ -184,13 +184,25 @@ CULSM_HD void fused_particle_body(const KernelData<D>& p, int64_t i) {
   finish_particle<D, End>(p, i, force, p.xn);
 }
 
-// Total force at the current state with the fused step's springs (run setup).
+// Total force (springs + damping) at the current state without moving anything (run setup).
+template <int D>
+CULSM_HD void store_total_force(const KernelData<D>& p, int64_t i, const real force[D]) {
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) p.f[c][i] = force[c] + damping_force(p.damping, p.v[c][i]);
+}
+
 template <int D>
 CULSM_HD void fused_force_body(const KernelData<D>& p, int64_t i) {
   real force[D];
   gather_slot_force<D, 0>(p, i, force);
-  CULSM_UNROLL
-  for (int c = 0; c < D; ++c) p.f[c][i] = force[c] + damping_force(p.damping, p.v[c][i]);
+  store_total_force(p, i, force);
+}
+
+template <int D>
+CULSM_HD void force_body(const KernelData<D>& p, int64_t i) {
+  real force[D];
+  gather_spring_force<D, 0>(p, i, force);
+  store_total_force(p, i, force);
 }
 
 // Per-spring cutoff codes from the slot flags, for the observers, checkpoints and output.
@@ -199,14 +211,6 @@ CULSM_HD void sync_code_body(const KernelData<D>& p, int64_t s) {
   if (p.word[p.first_slot[s]] & kSlotBroken) p.code[s] = real(0);
 }
 
-// Total force at the current state without moving anything (run setup).
-template <int D>
-CULSM_HD void force_body(const KernelData<D>& p, int64_t i) {
-  real force[D];
-  gather_spring_force<D, 0>(p, i, force);
-  CULSM_UNROLL
-  for (int c = 0; c < D; ++c) p.f[c][i] = force[c] + damping_force(p.damping, p.v[c][i]);
-}
 
 // Initial half kick and drift of the first step of a batch, from the stored forces.
 template <int D>
