@@ -3,6 +3,7 @@
 # suite including the GPU tests, the malformed-input corpus on the CUDA build, and a throughput
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
+#   SIZES="47000:20000 4000000:1000" VARIANTS="cuda fused" CADENCE=0 narrow the sweep.
 set -uo pipefail
 OUT=${OUT:-/tmp/gpu-check}
 mkdir -p "$OUT"
@@ -47,12 +48,12 @@ echo "== throughput: particle-steps/s (homogeneous lattice, leb, pulled clamp, n
 scenes=/tmp/culsm-scenes
 mkdir -p "$scenes"
 : >"$OUT/throughput.txt"
-for spec in 12000:20000 47000:20000 1000000:2000 4000000:1000; do
+for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000}; do
   n=${spec%%:*}
   steps=${spec##*:}
   data=$scenes/lat$n.data
   [ -f "$data" ] || python3 bench/throughput_lattice.py "$n" "$data" >/dev/null
-  for backend in cuda fused paper cpu; do
+  for backend in ${VARIANTS:-cuda fused paper cpu}; do
     s=$steps
     [ "$backend" = cpu ] && s=$((steps / 10))
     if [ "$backend" = fused ]; then
@@ -68,6 +69,7 @@ for spec in 12000:20000 47000:20000 1000000:2000 4000000:1000; do
   done
 done
 
+[ "${CADENCE:-1}" = 0 ] && exit 0
 echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"
 data=$scenes/lat47000.data
 printf "read_data %s\ncreate_bonds 1 3 1 0.9 1.1\ncreate_bonds 1 1 1 0.9 1.1\ncreate_bonds 2 2 1 0.9 1.1\ncreate_bonds 3 3 1 0.9 1.1\ncreate_bonds 1 2 1 0.9 1.1\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1e-4 0 0\nthermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
