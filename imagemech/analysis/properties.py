@@ -41,23 +41,31 @@ def _types(side: Side) -> tuple[int, ...]:
     return t
 
 
-def clamp_separation(data: LatticeData, left: Side, right: Side, axis: str = "x") -> float:
-    """Initial gauge length along ``axis``: the distance between the clamps' inner faces.
+def gauge_length(x: np.ndarray, types: np.ndarray, left: int, right: int, axis: int) -> float:
+    """Free length along ``axis`` between two rigid clamps: the distance between their inner faces.
 
     Clamps are rigid, so only the lattice between the innermost clamp particles deforms; the
     centroid distance would count half of each clamp's width and overestimate the modulus by
-    about clamp width / length. A side given as several types (e.g. grips moved affinely, one
-    type per column) is gauged by its first type.
+    about clamp width / length. The two types may be given in either order.
     """
-    a = "xyz".index(axis)
-    tl, tr = _types(left)[0], _types(right)[0]
-    xl = data.x[data.types == tl, a]
-    xr = data.x[data.types == tr, a]
+    xl, xr = x[types == left, axis], x[types == right, axis]
     if xl.size == 0 or xr.size == 0:
-        raise ValueError(f"{data.source}: clamp types {tl} and {tr} need particles")
+        raise ValueError(f"clamp types {left} and {right} need particles")
     if xl.mean() > xr.mean():  # "left" is the one at larger coordinate: mirror
         xl, xr = -xl, -xr
     return float(xr.min() - xl.max())
+
+
+def clamp_separation(data: LatticeData, left: Side, right: Side, axis: str = "x") -> float:
+    """Initial gauge length along ``axis`` (:func:`gauge_length`) of a data file's clamps.
+
+    A side given as several types (e.g. grips moved affinely, one type per column) is gauged by
+    its first type.
+    """
+    try:
+        return gauge_length(data.x, data.types, _types(left)[0], _types(right)[0], "xyz".index(axis))
+    except ValueError as exc:
+        raise ValueError(f"{data.source}: {exc}") from None
 
 
 def lattice_cross_section(data: LatticeData, axis: str = "x", row_spacing: float | None = None) -> float:

@@ -20,6 +20,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from imagemech.analysis.properties import gauge_length
 from imagemech.pipeline.config import steps_of, strain_label, strain_per_step
 
 DUMP_PATTERN = "dumps/dump.%d"
@@ -56,14 +57,6 @@ def nearest_dump(step: int, every: int, steps: int) -> int:
 def dump_columns(extra: list[str], fields: bool) -> tuple[str, ...]:
     wanted = set(BASE_COLUMNS) | set(extra) | (set(STRESS_COLUMNS) if fields else set())
     return tuple(c for c in ALL_COLUMNS if c in wanted)
-
-
-def gauge_length(x: np.ndarray, types: np.ndarray, lower: int, upper: int, axis: int) -> float:
-    """Free length between the clamps: innermost upper-clamp row minus innermost lower-clamp row."""
-    lo, hi = x[types == lower, axis], x[types == upper, axis]
-    if lo.size == 0 or hi.size == 0:
-        raise ValueError(f"clamp types {lower} and {upper} need particles")
-    return float(hi.min() - lo.max())
 
 
 def cross_section(x: np.ndarray, axis: int, spacing: float, lattice: str) -> float:
