@@ -3,7 +3,7 @@
 # suite including the GPU tests, the malformed-input corpus on the CUDA build, and a throughput
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
-#   SIZES="47000:20000 4000000:1000" VARIANTS="cuda fused" CADENCE=0 narrow the sweep.
+#   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused" CADENCE=0 narrow the sweep.
 set -uo pipefail
 OUT=${OUT:-/tmp/gpu-check}
 mkdir -p "$OUT"
@@ -44,6 +44,13 @@ times.sort()
 print(f"d2d copy: {2 * 8 * n / times[len(times) // 2] / 1e12:.3f} TB/s (median of 10, 2 GiB)")
 PY
 
+# The benchmark lattice (bench/throughput_lattice.py): all pairs bonded, clamp type 2 held, type 3 pulled.
+lattice_setup() {
+  printf "read_data %s\n" "$1"
+  printf "create_bonds %s 1 0.9 1.1\n" "1 3" "1 1" "2 2" "3 3" "1 2"
+  printf "bond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1e-4 0 0\n"
+}
+
 echo "== throughput: particle-steps/s (homogeneous lattice, leb, pulled clamp, no output)"
 scenes=/tmp/culsm-scenes
 mkdir -p "$scenes"
@@ -53,18 +60,15 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000}; do
   steps=${spec##*:}
   data=$scenes/lat$n.data
   [ -f "$data" ] || python3 bench/throughput_lattice.py "$n" "$data" >/dev/null
-  for backend in ${VARIANTS:-cuda fused paper cpu}; do
-    s=$steps
-    [ "$backend" = cpu ] && s=$((steps / 10))
-    if [ "$backend" = fused ]; then
-      line=$(CULSM_CUDA_STEP=fused build-gpu/bin/culsm --backend cuda "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1)
-    elif [ "$backend" = paper ]; then
-      line=$(build-gpu/bin/culsm_paper_scheme "$data" 1 1 1.05 0.1 "$s" 2>&1 | tail -1)
-    else
-      printf "read_data %s\ncreate_bonds 1 3 1 0.9 1.1\ncreate_bonds 1 1 1 0.9 1.1\ncreate_bonds 2 2 1 0.9 1.1\ncreate_bonds 3 3 1 0.9 1.1\ncreate_bonds 1 2 1 0.9 1.1\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1e-4 0 0\nrun 0.1 10\nrun 0.1 %d\n" \
-        "$data" "$s" >"$scenes/in.$n"
-      line=$(build-gpu/bin/culsm --backend "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1)
-    fi
+  { lattice_setup "$data"; printf "run 0.1 10\nrun 0.1 %d\n" "$steps"; } >"$scenes/in.$n"
+  { lattice_setup "$data"; printf "run 0.1 10\nrun 0.1 %d\n" "$((steps / 10))"; } >"$scenes/in.$n.cpu"
+  for backend in ${VARIANTS:-two-pass fused paper cpu}; do
+    case $backend in
+      two-pass|fused) line=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
+      paper) line=$(build-gpu/bin/culsm_paper_scheme "$data" 1 1 1.05 0.1 "$steps" 2>&1 | tail -1) ;;
+      cpu) line=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
+      *) echo "unknown variant $backend"; exit 2 ;;
+    esac
     printf "%-9s %-6s %s\n" "$n" "$backend" "$line" | tee -a "$OUT/throughput.txt"
   done
 done
@@ -72,11 +76,11 @@ done
 [ "${CADENCE:-1}" = 0 ] && exit 0
 echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"
 data=$scenes/lat47000.data
-printf "read_data %s\ncreate_bonds 1 3 1 0.9 1.1\ncreate_bonds 1 1 1 0.9 1.1\ncreate_bonds 2 2 1 0.9 1.1\ncreate_bonds 3 3 1 0.9 1.1\ncreate_bonds 1 2 1 0.9 1.1\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1e-4 0 0\nthermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
-  "$data" "$scenes" "$scenes" >"$scenes/in.cadence"
+{ lattice_setup "$data"; printf "thermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
+  "$scenes" "$scenes"; } >"$scenes/in.cadence"
 for step in two-pass fused; do
   rm -f "$scenes"/d.*
   start=$EPOCHREALTIME
-  CULSM_CUDA_STEP=$step build-gpu/bin/culsm --backend cuda --quiet "$scenes/in.cadence"
+  build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence"
   echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/cadence.txt"
 done

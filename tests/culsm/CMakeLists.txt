@@ -22,6 +22,10 @@ add_executable(culsm_tests
   test_gpu.cpp
 )
 target_link_libraries(culsm_tests PRIVATE culsm_core GTest::gtest_main)
+# The GPU tests call the CUDA runtime themselves (e.g. to fill the card before loading a scene).
+if(CULSM_HAVE_CUDA)
+  target_compile_definitions(culsm_tests PRIVATE CULSM_TEST_CUDA_RUNTIME=1)
+endif()
 target_compile_options(culsm_tests PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
 include(GoogleTest)
 gtest_discover_tests(culsm_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)

@@ -39,8 +39,9 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-Session run_script(const std::string& text, BackendChoice backend, int threads) {
+Session run_script(const std::string& text, BackendChoice backend, int threads, StepChoice step) {
   Session s;
+  s.options.step = step;
   s.options.quiet = true;
   s.options.backend = backend;
   s.options.threads = threads;

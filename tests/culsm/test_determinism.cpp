@@ -93,10 +93,8 @@ TEST(Determinism, FusedStepGivesTheTwoPassStepsBits) {
   fs::create_directories(fused);
   test::run_script(test::pulled_lattice(dir, two, 41, 23, kSpring, 0.05) + "run 0.1 700\nrun 0.1 1300\n",
                    BackendChoice::cpu, 2);
-  ::setenv("CULSM_CPU_STEP", "fused", 1);
   const Session s = test::run_script(test::pulled_lattice(dir, fused, 41, 23, kSpring, 0.05) +
-                                     "run 0.1 700\nrun 0.1 1300\n", BackendChoice::cpu, 2);
-  ::unsetenv("CULSM_CPU_STEP");
+                                     "run 0.1 700\nrun 0.1 1300\n", BackendChoice::cpu, 2, StepChoice::fused);
   ASSERT_NE(s.provenance.find("fused"), std::string::npos) << s.provenance;
   for (int step = 0; step <= 2000; step += 250) {
     const std::string name = "/d." + std::to_string(step);

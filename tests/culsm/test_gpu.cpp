@@ -7,7 +7,12 @@
 #include <filesystem>
 #include <sstream>
 
+#ifdef CULSM_TEST_CUDA_RUNTIME
+#include <cuda_runtime.h>
+#endif
+
 #include "backend/backend.hpp"
+#include "io/errors.hpp"
 #include "scenes.hpp"
 #include "support.hpp"
 
@@ -102,13 +107,10 @@ TEST(Gpu, FusedStepGivesTheTwoPassStepsBitsAndTheCpusThroughFracture) {
   const std::string dir = test::scratch_dir("gpu_fused");
   for (const char* b : {"fused", "two", "cpu"}) fs::create_directories(dir + "/" + b);
   const std::string run = "run 0.1 2000\n";
-  ::setenv("CULSM_CUDA_STEP", "fused", 1);
   const Session f = test::run_script(test::pulled_lattice(dir, dir + "/fused", 41, 23, "leb 1 1 1.05", 0.05) + run,
-                                     BackendChoice::cuda);
-  ::setenv("CULSM_CUDA_STEP", "two-pass", 1);
+                                     BackendChoice::cuda, 1, StepChoice::fused);
   const Session t = test::run_script(test::pulled_lattice(dir, dir + "/two", 41, 23, "leb 1 1 1.05", 0.05) + run,
-                                     BackendChoice::cuda);
-  ::unsetenv("CULSM_CUDA_STEP");
+                                     BackendChoice::cuda, 1, StepChoice::two_pass);
   test::run_script(test::pulled_lattice(dir, dir + "/cpu", 41, 23, "leb 1 1 1.05", 0.05) + run, BackendChoice::cpu);
   ASSERT_NE(f.provenance.find("fused"), std::string::npos) << f.provenance;
   ASSERT_NE(t.provenance.find("two-pass"), std::string::npos) << t.provenance;
@@ -118,4 +120,33 @@ TEST(Gpu, FusedStepGivesTheTwoPassStepsBitsAndTheCpusThroughFracture) {
     EXPECT_EQ(test::read_file(dir + "/fused" + name), test::read_file(dir + "/cpu" + name)) << "step " << step;
   }
   EXPECT_GT(test::read_thermo(dir + "/fused/thermo.csv").at("broken").back(), 10.0);
+}
+
+TEST(Gpu, SceneThatDoesNotFitIsRefusedBeforeAllocating) {
+#ifndef CULSM_TEST_CUDA_RUNTIME
+  GTEST_SKIP() << "built without CUDA";
+#else
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // Fill the card but 48 MiB, then load a 250k-particle lattice (~90 MB on the GPU): the backend
+  // must refuse it with exit code 5 and a message giving both numbers, not fail inside cudaMalloc.
+  size_t free_b = 0, total_b = 0;
+  ASSERT_EQ(cudaMemGetInfo(&free_b, &total_b), cudaSuccess);
+  constexpr size_t kLeft = size_t(48) << 20;
+  void* hog = nullptr;
+  ASSERT_EQ(cudaMalloc(&hog, free_b - kLeft), cudaSuccess);
+  const std::string dir = test::scratch_dir("gpu_nofit");
+  std::string message;
+  int code = 0;
+  try {
+    test::run_script(test::pulled_lattice(dir, dir, 500, 500, "leb 1 1 1.05", 0.05) + "run 0.1 10\n",
+                     BackendChoice::cuda);
+  } catch (const Error& e) {
+    message = e.what();
+    code = e.code();
+  }
+  cudaFree(hog);
+  EXPECT_EQ(code, kExitResource) << message;
+  EXPECT_NE(message.find("needs"), std::string::npos) << message;
+  EXPECT_NE(message.find("GiB free"), std::string::npos) << message;
+#endif
 }

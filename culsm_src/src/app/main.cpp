@@ -22,6 +22,8 @@ constexpr const char* kHelp =
     "  --backend auto|cpu|cuda  where to run (auto: CUDA when a GPU is present)\n"
     "  --threads N              OpenMP threads of the CPU backend (default: one per 2048 particles,\n"
     "                           at most OMP_NUM_THREADS or all cores; results do not depend on it)\n"
+    "  --step auto|two-pass|fused  the time step's kernels (same bits; auto: the backend's faster\n"
+    "                           one, fused on CUDA where every spring of a type shares K, R0, RC)\n"
     "  --quiet                  no thermo table on stdout\n"
     "  --progress               progress bar on stderr even when it is not a terminal\n"
     "  --version                print version, commit and available backends\n"
@@ -63,6 +65,12 @@ culsm::Options parse_options(int argc, char** argv) {
       const long n = std::strtol(t.c_str(), &end, 10);
       if (*end != '\0' || n < 1 || n > 4096) usage_error("--threads needs a positive integer");
       opt.threads = static_cast<int>(n);
+    } else if (a == "--step") {
+      const std::string st = value();
+      if (st == "auto") opt.step = culsm::StepChoice::automatic;
+      else if (st == "two-pass") opt.step = culsm::StepChoice::two_pass;
+      else if (st == "fused") opt.step = culsm::StepChoice::fused;
+      else usage_error("--step must be auto, two-pass or fused");
     } else if (a == "--quiet") {
       opt.quiet = true;
     } else if (a == "--progress") {

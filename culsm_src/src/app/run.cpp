@@ -59,10 +59,10 @@ std::unique_ptr<Backend> choose_backend(const Options& opt) {
   if (opt.backend == BackendChoice::cuda) {
     if (!cuda_compiled()) throw Error(kExitUsage, "--backend cuda: this culsm was built without CUDA");
     if (!gpu) throw Error(kExitUsage, "--backend cuda: no CUDA device is available");
-    return make_cuda_backend();
+    return make_cuda_backend(opt.step);
   }
-  if (opt.backend == BackendChoice::automatic && gpu) return make_cuda_backend();
-  return make_cpu_backend(opt.threads);
+  if (opt.backend == BackendChoice::automatic && gpu) return make_cuda_backend(opt.step);
+  return make_cpu_backend(opt.threads, opt.step);
 }
 
 class Events {
@@ -162,6 +162,8 @@ void run_command(Session& s, real dt, int64_t nsteps, bool upto, const Where& at
   if (!s.backend_current) {
     s.backend->load(sys);
     s.backend_current = true;
+    const std::string where = s.backend->memory_report();
+    if (!s.options.quiet && !where.empty()) std::printf("culsm: %s\n", where.c_str());
     s.provenance = std::string("culsm ") + CULSM_VERSION + " commit " + CULSM_GIT_COMMIT + " backend " +
                    s.backend->describe() + " precision float64";
   }

@@ -18,6 +18,7 @@ enum class BackendChoice { automatic, cpu, cuda };
 struct Options {
   BackendChoice backend = BackendChoice::automatic;
   int threads = 0;  // 0: OpenMP default
+  StepChoice step = StepChoice::automatic;
   bool quiet = false;
   bool progress = false;  // forced on; otherwise only when stderr is a terminal
   std::string script;     // empty: standard input

@@ -13,6 +13,10 @@
 
 namespace culsm {
 
+// Which step a backend runs (kernel_data.hpp): both give the same bits, they differ in speed.
+// automatic: the backend's faster one (CPU: two-pass; CUDA: fused where the springs allow it).
+enum class StepChoice { automatic, two_pass, fused };
+
 struct RunParams {
   real dt = 0;
   real damping = 0;  // fix viscous gamma
@@ -31,6 +35,8 @@ class Backend {
  public:
   virtual ~Backend() = default;
   virtual std::string describe() const = 0;
+  // After load: where the scene lives and how much memory it takes there ("" when nothing to say).
+  virtual std::string memory_report() const { return ""; }
   // Copies state, topology and parameters in. Called again whenever the host state changed.
   virtual void load(const System& sys) = 0;
   // Prepares for a run. When the loaded forces are not valid (fresh input, changed parameters),
@@ -48,12 +54,12 @@ class Backend {
   virtual int64_t first_unstable() = 0;
 };
 
-std::unique_ptr<Backend> make_cpu_backend(int threads);
+std::unique_ptr<Backend> make_cpu_backend(int threads, StepChoice step = StepChoice::automatic);
 
 // CUDA backend (backend/cuda/); only when the engine was built with CUDA.
 bool cuda_compiled();
 // Number of usable CUDA devices (0 without a driver or a GPU).
 int cuda_device_count();
-std::unique_ptr<Backend> make_cuda_backend();
+std::unique_ptr<Backend> make_cuda_backend(StepChoice step = StepChoice::automatic);
 
 }  // namespace culsm

@@ -41,7 +41,8 @@ class CpuBackend final : public Backend {
   // threads = 0: as many as pay off. A step costs ~10 ns per particle and a parallel region's
   // barriers ~1-5 us (much more when the cores are shared), so small scenes get fewer threads;
   // the results do not depend on the count.
-  explicit CpuBackend(int threads) : requested_(threads), threads_(threads > 0 ? threads : omp_get_max_threads()) {}
+  CpuBackend(int threads, StepChoice step)
+      : requested_(threads), threads_(threads > 0 ? threads : omp_get_max_threads()), step_(step) {}
 
   std::string describe() const override {
     return "cpu threads " + std::to_string(threads_) + (fused_ ? " fused" : "");
@@ -55,10 +56,8 @@ class CpuBackend final : public Backend {
       threads_ = static_cast<int>(std::min<int64_t>(useful, omp_get_max_threads()));
     }
     // The two-pass step (one square root per spring) is the faster one on CPUs. The fused step,
-    // the GPU's, can be asked for with CULSM_CPU_STEP=fused: the tests run it here to show that
-    // both steps give the same bits.
-    const char* step = std::getenv("CULSM_CPU_STEP");
-    fused_ = step && std::strcmp(step, "fused") == 0 && build_slot_model(model_, slots_);
+    // the GPU's, runs here on request: the tests use it to show that both steps give the same bits.
+    fused_ = step_ == StepChoice::fused && build_slot_model(model_, slots_);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
       x_[c] = sys.x[c];
       v_[c] = sys.v[c];
@@ -284,6 +283,7 @@ class CpuBackend final : public Backend {
 
   int requested_;
   int threads_;
+  StepChoice step_;
   FlatModel model_;
   RunParams params_;
   std::array<std::vector<real>, 3> x_, v_, f_, fs_, xn_;
@@ -294,6 +294,8 @@ class CpuBackend final : public Backend {
 
 }  // namespace
 
-std::unique_ptr<Backend> make_cpu_backend(int threads) { return std::make_unique<CpuBackend>(threads); }
+std::unique_ptr<Backend> make_cpu_backend(int threads, StepChoice step) {
+  return std::make_unique<CpuBackend>(threads, step);
+}
 
 }  // namespace culsm

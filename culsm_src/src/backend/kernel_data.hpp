@@ -22,8 +22,8 @@
 // same bits as the two-pass step and moves
 //   n (8 D x read + 8 D x' write + 16 D v + 4 type) + n W (4 neighbour + 4 spring word)
 // (plus neighbour positions, mostly cache hits): ~116 B per particle-step in 2D against ~330.
-// The CUDA backend runs it on request (CULSM_CUDA_STEP=fused) where every spring of a type
-// shares K, R0 and RC (SlotModel).
+// The CUDA backend runs it by default where every spring of a type shares K, R0 and RC
+// (SlotModel); `--step` chooses.
 #pragma once
 
 #include <cmath>

@@ -7,8 +7,7 @@
 
 #include <algorithm>
 #include <array>
-#include <cstdlib>
-#include <cstring>
+#include <cstdio>
 #include <utility>
 #include <map>
 #include <string>
@@ -189,7 +188,7 @@ class DeviceBuffer {
 
 class CudaBackend final : public Backend {
  public:
-  CudaBackend() {
+  explicit CudaBackend(StepChoice step) : step_(step) {
     CULSM_CUDA_CHECK(cudaGetDevice(&device_));
     cudaDeviceProp prop{};
     CULSM_CUDA_CHECK(cudaGetDeviceProperties(&prop, device_));
@@ -205,15 +204,23 @@ class CudaBackend final : public Backend {
     return "cuda device " + std::to_string(device_) + " (" + name_ + ")" + (fused_ ? " fused" : " two-pass");
   }
 
+  std::string memory_report() const override {
+    return describe() + ": " + gib(free_bytes_) + " of " + gib(total_bytes_) + " GiB free, the scene needs " +
+           gib(needed_bytes_) + " GiB";
+  }
+
   void load(const System& sys) override {
     model_ = flatten(sys);
+    // The fused step moves about a third of the bytes; it needs per-type spring parameters.
+    fused_ = step_ != StepChoice::two_pass && build_slot_model(model_, slots_);
     check_fits();
-    const size_t m1 = static_cast<size_t>(model_.m) + 1;
+    const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
       x_[c].upload(sys.x[c], stream_);
       v_[c].upload(sys.v[c], stream_);
       f_[c].upload(sys.f[c], stream_);
-      fs_[c].resize(m1);  // two-pass step only (released below for the fused one)
+      fs_[c].resize(fused_ ? 0 : m1);  // per-spring forces: two-pass step only
+      xn_[c].resize(fused_ ? n : 0);   // second position buffer: fused step only
     }
     type_.upload(model_.type, stream_);
     mass_.upload(model_.mass, stream_);
@@ -227,12 +234,6 @@ class CudaBackend final : public Backend {
     code_.upload(model_.code, stream_);
     entry_.upload(model_.adj.entry, stream_);
     fixed_particles_.upload(model_.fixed_particles, stream_);
-    // CULSM_CUDA_STEP=fused selects the fused step where the springs allow it (SlotModel). It
-    // becomes the default once its GPU tests have passed on a GPU (bench/RESULTS.md); until then
-    // the two-pass step, validated on the H100, is.
-    const char* step = std::getenv("CULSM_CUDA_STEP");
-    const bool want_fused = step && std::strcmp(step, "fused") == 0;
-    fused_ = want_fused && build_slot_model(model_, slots_);
     if (fused_) {
       nbr_.upload(slots_.nbr, stream_);
       word_.upload(slots_.word, stream_);
@@ -240,13 +241,11 @@ class CudaBackend final : public Backend {
       type_r0_.upload(slots_.type_r0, stream_);
       type_code_.upload(slots_.type_code, stream_);
       first_slot_.upload(slots_.first_slot, stream_);
-      for (int c = 0; c < model_.dim; ++c) {
-        xn_[c].resize(static_cast<size_t>(model_.n));
-        fs_[c].resize(0);
-      }
+    } else {
+      for (auto* b : {&nbr_, &word_, &first_slot_}) b->resize(0);
     }
     reaction_.resize(3 * std::max<size_t>(1, model_.fixed_particles.size()));
-    stress_.resize(0);
+    stress_.resize(0);  // allocated by the first dump that wants stress (counted in check_fits)
     partial_.resize(static_cast<size_t>(std::max<int64_t>(model_.n, model_.m) / kReduceBlock + 2));
     counter_.resize(1);
     forces_valid_ = sys.forces_valid;
@@ -459,24 +458,38 @@ class CudaBackend final : public Backend {
     graphs_.clear();
   }
 
-  // Refuses a scene that does not fit before allocating anything.
-  void check_fits() const {
-    const size_t n = static_cast<size_t>(model_.n), m = static_cast<size_t>(model_.m) + 1, D = static_cast<size_t>(model_.dim);
-    // Both steps' arrays, before either is chosen: particles (x, v, f, the fused step's second
-    // position buffer, type, adjacency, its slot words and neighbours), springs (ends, K, R0,
-    // code, the two-pass force), stress output.
-    const size_t W = static_cast<size_t>(model_.adj.width);
-    const size_t bytes = n * (4 * D * sizeof(real) + sizeof(int32_t) + 3 * W * sizeof(int32_t)) +
-                         m * (3 * sizeof(int32_t) + (3 + D) * sizeof(real)) + 6 * n * sizeof(real);
-    size_t free_b = 0, total_b = 0;
-    CULSM_CUDA_CHECK(cudaMemGetInfo(&free_b, &total_b));
-    if (bytes > free_b)
-      throw ResourceError("scene needs " + std::to_string(bytes >> 20) + " MiB of GPU memory, " + name_ + " has " +
-                          std::to_string(free_b >> 20) + " MiB free");
+  // Refuses a scene that does not fit before allocating anything: the bytes of every array the
+  // chosen step allocates, the stress output included (bench/RESULTS.md states them per particle
+  // and per spring).
+  void check_fits() {
+    const size_t n = static_cast<size_t>(model_.n), m = static_cast<size_t>(model_.m) + 1;
+    const size_t D = static_cast<size_t>(model_.dim), W = static_cast<size_t>(model_.adj.width);
+    const size_t per_particle = 3 * D * sizeof(real)       // x, v, f
+                                + sizeof(int32_t)           // type
+                                + W * sizeof(int32_t)       // adjacency entries (observe, stress)
+                                + 6 * sizeof(real)          // stress output
+                                + (fused_ ? D * sizeof(real) + 2 * W * sizeof(int32_t) : 0);  // x', slots
+    const size_t per_spring = 2 * sizeof(int32_t) + 3 * sizeof(real)  // ends, K, R0, code
+                              + (fused_ ? 0 : D * sizeof(real));        // stored spring force
+    needed_bytes_ = n * per_particle + m * per_spring + 2 * (std::max(n, m) / kReduceBlock + 2) * sizeof(real);
+    CULSM_CUDA_CHECK(cudaMemGetInfo(&free_bytes_, &total_bytes_));
+    if (needed_bytes_ > free_bytes_)
+      throw ResourceError("scene of " + std::to_string(n) + " particles and " + std::to_string(m - 1) +
+                          " springs needs " + gib(needed_bytes_) + " GiB of GPU memory (" +
+                          std::to_string(per_particle) + " B per particle, " + std::to_string(per_spring) +
+                          " B per spring); " + name_ + " has " + gib(free_bytes_) + " GiB free");
   }
 
+  static std::string gib(size_t bytes) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3g", static_cast<double>(bytes) / double(1ull << 30));
+    return buf;
+  }
+
+  StepChoice step_;
   int device_ = 0;
   std::string name_;
+  size_t needed_bytes_ = 0, free_bytes_ = 0, total_bytes_ = 0;
   cudaStream_t stream_ = nullptr;
   FlatModel model_;
   RunParams params_;
@@ -505,6 +518,6 @@ int cuda_device_count() {
   return count;
 }
 
-std::unique_ptr<Backend> make_cuda_backend() { return std::make_unique<CudaBackend>(); }
+std::unique_ptr<Backend> make_cuda_backend(StepChoice step) { return std::make_unique<CudaBackend>(step); }
 
 }  // namespace culsm
