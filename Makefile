@@ -10,7 +10,7 @@ CORES  ?= 2
 CONFIG ?= config/config.yaml
 CMAKE_FLAGS ?=
 
-.PHONY: all setup engine engine-asan run paper sweep workflow-lint test test-engine test-python test-corpus fuzz bench clean
+.PHONY: all setup engine engine-asan engine-tsan run paper sweep workflow-lint test test-engine test-python test-corpus fuzz bench clean
 
 all: engine
 
@@ -32,6 +32,12 @@ engine-asan:
 	cmake -S . -B build-asan -DCULSM_CUDA=OFF -DCULSM_SANITIZE=address,undefined -DCMAKE_BUILD_TYPE=RelWithDebInfo
 	cmake --build build-asan -j$(JOBS)
 
+# The threaded output path (writer threads, app/dump_pipeline.cpp) under ThreadSanitizer. OpenMP
+# runs one thread there: libgomp's barriers are invisible to TSan and would be reported as races.
+engine-tsan:
+	cmake -S . -B build-tsan -DCULSM_CUDA=OFF -DCULSM_SANITIZE=thread -DCMAKE_BUILD_TYPE=RelWithDebInfo
+	cmake --build build-tsan -j$(JOBS) --target culsm_tests
+
 run: setup
 	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG)
 
@@ -44,11 +50,13 @@ sweep: setup
 workflow-lint: setup
 	$(BIN)/snakemake --lint
 
-test: setup engine engine-asan test-engine test-corpus test-python
+test: setup engine engine-asan engine-tsan test-engine test-corpus test-python
 
 test-engine:
 	ctest --test-dir build --output-on-failure -j$(JOBS)
 	ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j$(JOBS)
+	OMP_NUM_THREADS=1 TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build-tsan --output-on-failure -j$(JOBS) \
+	  -R 'Dump|Determinism.SplitRun|Determinism.Restart|Breaking'
 
 test-corpus:
 	CULSM_BIN=build-asan/bin/culsm $(BIN)/pytest -q tests/culsm
@@ -65,4 +73,4 @@ bench: setup engine
 	$(BIN)/python bench/bench_cpu.py
 
 clean:
-	rm -rf build build-asan build-fuzz
+	rm -rf build build-asan build-tsan build-fuzz

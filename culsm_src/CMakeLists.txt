@@ -32,7 +32,9 @@ add_custom_target(culsm_version
 add_library(culsm_core STATIC
   src/app/commands.cpp
   src/app/progress.cpp
+  src/app/dump_pipeline.cpp
   src/app/run.cpp
+  src/backend/backend.cpp
   src/backend/cpu_backend.cpp
   src/backend/device_arrays.cpp
   src/io/atomic_file.cpp

@@ -109,3 +109,35 @@ TEST(Dump, LammpsTextFormatSortedById) {
   }
   EXPECT_TRUE(std::filesystem::exists(dir + "/d.0"));
 }
+
+TEST(Dump, WrittenInTheBackgroundInStepOrder) {
+  // Dumps are formatted by writer threads while the run goes on (app/dump_pipeline.hpp). A
+  // pattern without %d is rewritten at every dump step: it must end holding the last step, and
+  // the per-step files must match those of runs with one dump in flight at a time.
+  const std::string dir = test::scratch_dir("io_dump_async");
+  test::write_lattice(test::triangular_lattice(30, 20, 1, 2), dir + "/lat.data");
+  const std::string setup = "read_data " + dir + "/lat.data\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 0.05 0 0\n";
+  test::run_script(setup + "dump " + dir + "/last 1 id x y vx\ndump " + dir + "/d.%d 1 id x y vx\nrun 0.1 60\n");
+  EXPECT_EQ(test::read_file(dir + "/last"), test::read_file(dir + "/d.60"));
+  for (const int step : {7, 33}) {
+    const std::string one = dir + "/one" + std::to_string(step);
+    const std::string n = std::to_string(step);
+    test::run_script(setup + "dump " + one + ".dump " + n + " id x y vx\nrun 0.1 " + n + "\n");
+    EXPECT_EQ(test::read_file(one + ".dump"), test::read_file(dir + "/d." + std::to_string(step))) << step;
+  }
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+TEST(Dump, AFailedBackgroundWriteStopsTheRunWithThePath) {
+  const std::string dir = test::scratch_dir("io_dump_fail");
+  test::write_lattice(test::triangular_lattice(6, 4, 1, 1), dir + "/lat.data");
+  try {
+    test::run_script("read_data " + dir + "/lat.data\nbond 1 leb 1 1 2\ndump " + dir +
+                     "/missing/d.%d 5 id x y\nrun 0.1 50\n");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), kExitIo);
+    EXPECT_NE(std::string(e.what()).find(dir + "/missing/d.0"), std::string::npos) << e.what();
+  }
+}

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "app/dump_pipeline.hpp"
 #include "app/progress.hpp"
 #include "app/session.hpp"
 #include "io/errors.hpp"
@@ -79,11 +80,6 @@ class Events {
                           " has a non-finite position or velocity, or moved more than the longest spring cutoff in one"
                           " step: the run is unstable (time step too large?)");
     }
-    bool fetched = false;
-    auto fetch = [&] {
-      if (!fetched) s_.backend->fetch(sys);
-      fetched = true;
-    };
     const bool new_step = sys.step != s_.last_output_step;
     bool halt = false;
     const bool thermo_due = s_.thermo && new_step && (due(sys.step, s_.thermo->every()) || run_end);
@@ -92,40 +88,31 @@ class Events {
       const Observation obs = s_.backend->observe();
       if (!std::isfinite(obs.pe) || !std::isfinite(obs.ke))
         throw UnstableError("step " + std::to_string(sys.step) + ": non-finite energy");
-      if (thermo_due) {
-        fetch();  // thermo reports the fixed types' displacement from positions
-        s_.thermo->write(sys, obs, s_.provenance);
-      }
+      if (thermo_due) s_.thermo->write(sys, obs, s_.provenance);
       if (halt_due) {
         const real load = load_of(sys, obs);
         if (load > sys.halt_peak) sys.halt_peak = load;
         halt = sys.halt_peak > 0 && load < s_.halt.fraction * sys.halt_peak;
-        if (halt && !thermo_due && s_.thermo) {
-          fetch();
-          s_.thermo->write(sys, obs, s_.provenance);
-        }
+        if (halt && !thermo_due && s_.thermo) s_.thermo->write(sys, obs, s_.provenance);
       }
     }
     if (new_step) {
-      std::array<std::vector<real>, 6> stress;
-      bool have_stress = false;
-      for (const DumpSpec& d : s_.dumps) {
-        if (!due(sys.step, d.every)) continue;
-        fetch();
-        if (d.needs_stress() && !have_stress) {
-          s_.backend->stress(stress);
-          have_stress = true;
-        }
-        write_dump(d, sys, stress);
-      }
+      std::vector<const DumpSpec*> dumps_due;
+      for (const DumpSpec& d : s_.dumps)
+        if (due(sys.step, d.every)) dumps_due.push_back(&d);
+      dumps_.take(*s_.backend, sys, dumps_due);
       if (due(sys.step, s_.restart.every) && sys.step > 0) {
-        fetch();
+        // Dumps in flight read only what a fetch leaves alone (ids, types, a 2D scene's z).
+        s_.backend->fetch(sys);
         write_restart(sys, dump_path(s_.restart.pattern, sys.step));
       }
     }
     s_.last_output_step = sys.step;
     return halt;
   }
+
+  // Every dump of the run is on disk (call before the state or the script moves on).
+  void finish() { dumps_.finish(); }
 
   int64_t halt_interval() const { return s_.thermo ? s_.thermo->every() : kDefaultHaltInterval; }
 
@@ -140,6 +127,7 @@ class Events {
 
  private:
   Session& s_;
+  DumpPipeline dumps_;
 };
 
 }  // namespace
@@ -182,6 +170,7 @@ void run_command(Session& s, real dt, int64_t nsteps, bool upto, const Where& at
     progress.update(sys.step);
   }
   progress.finish(sys.step);
+  events.finish();
   s.backend->fetch(sys);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!s.options.quiet) {

@@ -29,6 +29,26 @@ struct Observation {
   int64_t intact = 0;  // springs engaged at the current positions
   int64_t broken = 0;  // the rest: broken for good, or reversible and beyond RC now
   std::vector<std::array<real, 3>> reaction;  // per particle type: sum of spring forces on it
+  std::vector<std::array<real, 3>> anchor;    // per particle type: position of its fix anchor
+};
+
+// A device-to-host copy that may still be in flight; wait() returns once the bytes have landed.
+class PendingCopy {
+ public:
+  virtual ~PendingCopy() = default;
+  virtual void wait() = 0;
+};
+
+// Host memory a backend copies into directly (CUDA: page-locked, so the copy is asynchronous).
+class HostBuffer {
+ public:
+  virtual ~HostBuffer() = default;
+  real* data() const { return data_; }
+  size_t size() const { return size_; }
+
+ protected:
+  real* data_ = nullptr;
+  size_t size_ = 0;
 };
 
 class Backend {
@@ -47,6 +67,12 @@ class Backend {
   // Copies positions, velocities, forces and spring states back.
   virtual void fetch(System& sys) = 0;
   virtual Observation observe() = 0;
+  // count reals of host memory for copy_motion.
+  virtual std::unique_ptr<HostBuffer> host_buffer(size_t count);
+  // Enqueues a copy of the current positions and then velocities (D components of n values each,
+  // component-major) into out, which holds 2 D n reals. The steps advanced afterwards do not
+  // change what lands; the host may go on before it has (wait on the result).
+  virtual std::unique_ptr<PendingCopy> copy_motion(real* out) = 0;
   // Per-particle virial (physics/virial.hpp), Voigt order, in System particle order.
   virtual void stress(std::array<std::vector<real>, 6>& out) = 0;
   // Index of the first particle with a non-finite position or velocity, or one moving faster than

@@ -6,8 +6,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdlib>
-#include <cstring>
 #include <utility>
 
 #include "backend/backend.hpp"
@@ -94,7 +92,24 @@ class CpuBackend final : public Backend {
   Observation observe() override {
     Observation o;
     dispatch([&](auto p) { observe_into(p, o); });
+    o.anchor.assign(model_.anchor.size(), {0, 0, 0});
+    for (size_t t = 0; t < model_.anchor.size(); ++t)
+      if (model_.anchor[t] >= 0)
+        for (int c = 0; c < model_.dim; ++c) o.anchor[t][c] = x_[c][model_.anchor[t]];
     return o;
+  }
+
+  // The host is the device: the copy is done when this returns.
+  std::unique_ptr<PendingCopy> copy_motion(real* out) override {
+    const size_t n = static_cast<size_t>(model_.n);
+    for (int c = 0; c < model_.dim; ++c) {
+      std::copy(x_[c].begin(), x_[c].end(), out + c * n);
+      std::copy(v_[c].begin(), v_[c].end(), out + (model_.dim + c) * n);
+    }
+    struct Done final : PendingCopy {
+      void wait() override {}
+    };
+    return std::make_unique<Done>();
   }
 
   void stress(std::array<std::vector<real>, 6>& out) override {

@@ -48,6 +48,8 @@ FlatModel flatten(const System& sys) {
   for (int64_t s = 0; s < fm.m; ++s) fm.max_cutoff = std::max(fm.max_cutoff, std::sqrt(std::fabs(fm.code[s])));
   for (int64_t i = 0; i < sys.n(); ++i)
     if (fm.fixed_mask[sys.type[i]] != 0) fm.fixed_particles.push_back(static_cast<int32_t>(i));
+  fm.anchor.assign(sys.ptypes.size(), -1);
+  for (size_t t = 0; t < sys.fix_anchor.size() && t < fm.anchor.size(); ++t) fm.anchor[t] = sys.fix_anchor[t];
   return fm;
 }
 

@@ -23,6 +23,7 @@ struct FlatModel {
   std::vector<int32_t> stype;        // m (spring type of each flat spring)
   std::vector<real> k, r0, code;     // m + 1 (padding: k = 0, code = 0: never engaged)
   std::vector<int32_t> fixed_particles;  // indices of particles with any prescribed component
+  std::vector<int64_t> anchor;           // per type: System::fix_anchor (-1: none)
   // Springs are reordered by their lower end so that both passes walk memory in particle order
   // (the file order, e.g. all horizontal springs and then all others, defeats the caches).
   // order[k] is the System index of flat spring k.

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -18,7 +19,10 @@ constexpr size_t kBufferBytes = 1 << 20;
 }  // namespace
 
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
-  tmp_ = path_ + ".tmp-" + std::to_string(static_cast<long>(::getpid()));
+  // Unique per process and per file, so concurrent writers of one path (two processes, or two
+  // dumps of one pattern in flight) never share a temporary.
+  static std::atomic<uint64_t> serial{0};
+  tmp_ = path_ + ".tmp-" + std::to_string(static_cast<long>(::getpid())) + "-" + std::to_string(serial++);
   fp_ = std::fopen(tmp_.c_str(), "wb");
   if (!fp_) io_fail("cannot create", path_, errno);
   buf_.reserve(kBufferBytes + 4096);

@@ -1,4 +1,4 @@
-// Output files that appear complete or not at all: text goes to "PATH.tmp-PID" and is renamed to
+// Output files that appear complete or not at all: text goes to "PATH.tmp-PID-N" and is renamed to
 // PATH by commit(); a file that is never committed (error, exception) is removed. Numbers are
 // written in the shortest form that reads back to the same double (std::to_chars).
 #pragma once

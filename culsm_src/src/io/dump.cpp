@@ -31,20 +31,20 @@ std::string dump_path(const std::string& pattern, int64_t step) {
   return out;
 }
 
-void write_dump(const DumpSpec& spec, const System& sys, const std::array<std::vector<real>, 6>& stress) {
-  AtomicFile os(dump_path(spec.pattern, sys.step));
+void format_dump(const DumpSpec& spec, const DumpFrame& frame, AtomicFile& os) {
+  const System& sys = *frame.sys;
   const int64_t n = sys.n();
-  os << "ITEM: TIMESTEP\n" << sys.step << "\nITEM: NUMBER OF ATOMS\n" << n << '\n';
+  os << "ITEM: TIMESTEP\n" << frame.step << "\nITEM: NUMBER OF ATOMS\n" << n << '\n';
   // In-plane: the data-file box grown to hold the current positions (LAMMPS boundary s, without
   // degenerate extents that readers reject); a 2D scene keeps its data-file z bounds.
   os << (sys.dim == 2 ? "ITEM: BOX BOUNDS ss ss pp\n" : "ITEM: BOX BOUNDS ss ss ss\n");
   for (int d = 0; d < 3; ++d) {
     real lo = sys.box.lo[d], hi = sys.box.hi[d];
-    if (d < sys.dim && n > 0) {
-      const auto [mn, mx] = std::minmax_element(sys.x[d].begin(), sys.x[d].end());
-      lo = std::min(lo, *mn);
-      hi = std::max(hi, *mx);
-    }
+    if (d < sys.dim)
+      for (int64_t i = 0; i < n; ++i) {
+        lo = std::min(lo, frame.x(d, i));
+        hi = std::max(hi, frame.x(d, i));
+      }
     os << lo << ' ' << hi << '\n';
   }
   os << "ITEM: ATOMS";
@@ -58,13 +58,12 @@ void write_dump(const DumpSpec& spec, const System& sys, const std::array<std::v
       const int ci = static_cast<int>(c);
       if (c == DumpColumn::id) os << sys.id[i];
       else if (c == DumpColumn::type) os << sys.type[i];
-      else if (c <= DumpColumn::z) os << sys.x[ci - 2][i];
-      else if (c <= DumpColumn::vz) os << (ci - 5 < sys.dim ? sys.v[ci - 5][i] : real(0));
-      else os << stress[ci - 8][i];
+      else if (c <= DumpColumn::z) os << frame.x(ci - 2, i);
+      else if (c <= DumpColumn::vz) os << frame.v(ci - 5, i);
+      else os << (*frame.stress)[ci - 8][i];
     }
     os << '\n';
   }
-  os.commit();
 }
 
 }  // namespace culsm

@@ -22,7 +22,22 @@ struct DumpSpec {
 bool parse_dump_column(const std::string& name, DumpColumn& out);
 std::string dump_path(const std::string& pattern, int64_t step);
 
-// Writes one snapshot atomically. `stress` is used only when the spec asks for stress columns.
-void write_dump(const DumpSpec& spec, const System& sys, const std::array<std::vector<real>, 6>& stress);
+// The state one dump reads. Positions and velocities are a copy taken at `step` (component-major:
+// x for each of the D dimensions, then v, n values each), so the run may go on while the dump is
+// written; ids, types, the box and the z of a 2D scene do not change during a run and are read
+// from the System.
+struct DumpFrame {
+  int64_t step = 0;
+  const System* sys = nullptr;
+  const real* motion = nullptr;
+  const std::array<std::vector<real>, 6>* stress = nullptr;  // only for specs with stress columns
+
+  real x(int c, int64_t i) const { return c < sys->dim ? motion[c * sys->n() + i] : sys->x[c][i]; }
+  real v(int c, int64_t i) const { return c < sys->dim ? motion[(sys->dim + c) * sys->n() + i] : real(0); }
+};
+
+class AtomicFile;
+// Writes one snapshot into `out`; the caller commits it (app/dump_pipeline.cpp).
+void format_dump(const DumpSpec& spec, const DumpFrame& frame, AtomicFile& out);
 
 }  // namespace culsm

@@ -42,9 +42,9 @@ void ThermoWriter::write(const System& sys, const Observation& obs, const std::s
   std::vector<real> values = {obs.pe, obs.ke, obs.pe + obs.ke};
   for (size_t k = 0; k < fixed_types_.size(); ++k) {
     const int t = fixed_types_[k];
-    const int64_t a = sys.fix_anchor[t];
+    const bool anchored = sys.fix_anchor[t] >= 0;
     for (int c = 0; c < sys.dim; ++c)
-      if (fixed_components_[k][c]) values.push_back(a >= 0 ? sys.x[c][a] - sys.fix_origin[t][c] : real(0));
+      if (fixed_components_[k][c]) values.push_back(anchored ? obs.anchor[t][c] - sys.fix_origin[t][c] : real(0));
     for (int c = 0; c < sys.dim; ++c) values.push_back(obs.reaction[t][c]);
   }
   if (csv_) {

@@ -186,6 +186,31 @@ class DeviceBuffer {
   size_t size_ = 0;
 };
 
+// Page-locked host memory: device-to-host copies into it run asynchronously.
+class PinnedBuffer final : public HostBuffer {
+ public:
+  explicit PinnedBuffer(size_t count) {
+    if (count == 0) return;
+    CULSM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&data_), count * sizeof(real)));
+    size_ = count;
+  }
+  ~PinnedBuffer() override { if (data_) cudaFreeHost(data_); }
+};
+
+// Completion of the copies enqueued on a stream so far.
+class EventCopy final : public PendingCopy {
+ public:
+  explicit EventCopy(cudaStream_t stream) {
+    CULSM_CUDA_CHECK(cudaEventCreateWithFlags(&event_, cudaEventDisableTiming));
+    CULSM_CUDA_CHECK(cudaEventRecord(event_, stream));
+  }
+  ~EventCopy() override { cudaEventDestroy(event_); }
+  void wait() override { CULSM_CUDA_CHECK(cudaEventSynchronize(event_)); }
+
+ private:
+  cudaEvent_t event_ = nullptr;
+};
+
 class CudaBackend final : public Backend {
  public:
   explicit CudaBackend(StepChoice step) : step_(step) {
@@ -312,6 +337,12 @@ class CudaBackend final : public Backend {
         CULSM_CUDA_CHECK(cudaMemcpyAsync(forces.data(), reaction_.get(), forces.size() * sizeof(real),
                                          cudaMemcpyDeviceToHost, stream_));
       }
+      o.anchor.assign(model_.anchor.size(), {0, 0, 0});
+      for (size_t t = 0; t < model_.anchor.size(); ++t)
+        if (model_.anchor[t] >= 0)
+          for (int c = 0; c < model_.dim; ++c)
+            CULSM_CUDA_CHECK(cudaMemcpyAsync(&o.anchor[t][c], x_[c].get() + model_.anchor[t], sizeof(real),
+                                             cudaMemcpyDeviceToHost, stream_));
       CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
       o.broken = static_cast<int64_t>(broken);
       o.intact = p.m - o.broken;
@@ -320,6 +351,20 @@ class CudaBackend final : public Backend {
         for (int c = 0; c < model_.dim; ++c) o.reaction[model_.type[model_.fixed_particles[k]]][c] += forces[c * nf + k];
     });
     return o;
+  }
+
+  std::unique_ptr<HostBuffer> host_buffer(size_t count) override { return std::make_unique<PinnedBuffer>(count); }
+
+  // Enqueued on the step stream, so the batches launched after it wait for it to have read the
+  // state: the host goes on at once and the writer thread waits on the event.
+  std::unique_ptr<PendingCopy> copy_motion(real* out) override {
+    const size_t n = static_cast<size_t>(model_.n);
+    for (int c = 0; c < model_.dim; ++c) {
+      CULSM_CUDA_CHECK(cudaMemcpyAsync(out + c * n, x_[c].get(), n * sizeof(real), cudaMemcpyDeviceToHost, stream_));
+      CULSM_CUDA_CHECK(cudaMemcpyAsync(out + (model_.dim + c) * n, v_[c].get(), n * sizeof(real),
+                                       cudaMemcpyDeviceToHost, stream_));
+    }
+    return std::make_unique<EventCopy>(stream_);
   }
 
   void stress(std::array<std::vector<real>, 6>& out) override {
