@@ -56,7 +56,7 @@ test-engine:
 	ctest --test-dir build --output-on-failure -j$(JOBS)
 	ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j$(JOBS)
 	OMP_NUM_THREADS=1 TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build-tsan --output-on-failure -j$(JOBS) \
-	  -R 'Dump|Determinism.SplitRun|Determinism.Restart|Breaking'
+	  -R 'Dump|Ensemble|Determinism.SplitRun|Determinism.Restart|Breaking'
 
 test-corpus:
 	CULSM_BIN=build-asan/bin/culsm $(BIN)/pytest -q tests/culsm

@@ -44,28 +44,22 @@ times.sort()
 print(f"d2d copy: {2 * 8 * n / times[len(times) // 2] / 1e12:.3f} TB/s (median of 10, 2 GiB)")
 PY
 
-# The benchmark lattice (bench/throughput_lattice.py): all pairs bonded, clamp type 2 held, type 3 pulled.
-lattice_setup() {
-  printf "read_data %s\n" "$1"
-  printf "create_bonds %s 1 0.9 1.1\n" "1 3" "1 1" "2 2" "3 3" "1 2"
-  printf "bond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1e-4 0 0\n"
-}
-
-echo "== throughput: particle-steps/s (homogeneous lattice, leb, pulled clamp, no output)"
+echo "== throughput: particle-steps/s (notched three-phase lattice, bench/throughput_lattice.py; pulled clamp; no output)"
 scenes=/tmp/culsm-scenes
 mkdir -p "$scenes"
 : >"$OUT/throughput.txt"
-for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000}; do
+for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:500}; do
   n=${spec%%:*}
   steps=${spec##*:}
   data=$scenes/lat$n.data
-  [ -f "$data" ] || python3 bench/throughput_lattice.py "$n" "$data" >/dev/null
-  { lattice_setup "$data"; printf "run 0.1 10\nrun 0.1 %d\n" "$steps"; } >"$scenes/in.$n"
-  { lattice_setup "$data"; printf "run 0.1 10\nrun 0.1 %d\n" "$((steps / 10))"; } >"$scenes/in.$n.cpu"
+  [ -f "$data.setup" ] || python3 bench/throughput_lattice.py "$n" "$data" >/dev/null
+  { cat "$data.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$steps"; } >"$scenes/in.$n"
+  { cat "$data.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$((steps / 10))"; } >"$scenes/in.$n.cpu"
   for backend in ${VARIANTS:-two-pass fused paper cpu}; do
+    [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
       two-pass|fused) line=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
-      paper) line=$(build-gpu/bin/culsm_paper_scheme "$data" 1 1 1.05 0.1 "$steps" 2>&1 | tail -1) ;;
+      paper) line=$(build-gpu/bin/culsm_paper_scheme "$data.setup" 0.1 "$steps" 2>&1 | tail -1) ;;
       cpu) line=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
       *) echo "unknown variant $backend"; exit 2 ;;
     esac
@@ -76,7 +70,7 @@ done
 [ "${CADENCE:-1}" = 0 ] && exit 0
 echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"
 data=$scenes/lat47000.data
-{ lattice_setup "$data"; printf "thermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
+{ cat "$data.setup"; printf "thermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
   "$scenes" "$scenes"; } >"$scenes/in.cadence"
 for step in two-pass fused; do
   rm -f "$scenes"/d.*

@@ -33,6 +33,8 @@ add_library(culsm_core STATIC
   src/app/commands.cpp
   src/app/progress.cpp
   src/app/dump_pipeline.cpp
+  src/app/ensemble.cpp
+  src/app/group_run.cpp
   src/app/run.cpp
   src/backend/backend.cpp
   src/backend/cpu_backend.cpp

@@ -2,21 +2,22 @@
 // atomicAdd on the particle forces and a separate launch and device synchronisation per stage,
 // on the same physics headers as the engine. It exists so that bench/bench_gpu.py measures the
 // engine's speed-up over that design instead of assuming it.
-//   usage: culsm_paper_scheme DATA K R0 RC DT STEPS
-// DATA is a lattice of bench/throughput_lattice.py (atomic style, unit spacing): springs between
-// neighbours at 0.9..1.1 as the engine's create_bonds makes them, all with K R0 RC; types 2 and 3
-// are the left (held) and right (pulled at 1e-4) clamps.
+//   usage: culsm_paper_scheme SETUP DT STEPS
+// SETUP is a culsm script without `run` (bench/throughput_lattice.py writes one per specimen):
+// the engine's own command executor builds the system from it, so both runs step the same
+// springs, masses and clamps.
 #include <cuda_runtime.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "io/data_file.hpp"
-#include "model/create_bonds.hpp"
+#include "app/session.hpp"
+#include "io/errors.hpp"
 #include "physics/integrator.hpp"
 #include "physics/spring_law.hpp"
 
@@ -37,7 +38,9 @@ struct Arrays {
   int n, m;
   double *x, *y, *vx, *vy, *fx, *fy, *k, *r0, *code;
   int *si, *sj, *type;
-  double hdtm, dt, vpull;
+  int* fixed;     // per particle type: x and y prescribed (the benchmark's clamps fix both)
+  double* vfix;   // per particle type: prescribed x velocity
+  double hdtm, dt;
 };
 
 __global__ void zero_forces(Arrays a) {
@@ -59,8 +62,8 @@ __global__ void spring_forces(Arrays a) {
   atomicAdd(&a.fy[j], -fac * dy);
 }
 
-__device__ bool fixed_type(const Arrays& a, int i) { return a.type[i] == 2 || a.type[i] == 3; }
-__device__ double clamp_v(const Arrays& a, int i) { return a.type[i] == 3 ? a.vpull : 0.0; }
+__device__ bool fixed_type(const Arrays& a, int i) { return a.fixed[a.type[i]] != 0; }
+__device__ double clamp_v(const Arrays& a, int i) { return a.vfix[a.type[i]]; }
 
 __global__ void final_kick(Arrays a) {
   const int i = blockIdx.x * blockDim.x + threadIdx.x;
@@ -95,14 +98,34 @@ T* upload(const std::vector<T>& h) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 7) {
-    std::fprintf(stderr, "usage: %s DATA K R0 RC DT STEPS\n", argv[0]);
+  if (argc != 4) {
+    std::fprintf(stderr, "usage: %s SETUP DT STEPS\n", argv[0]);
     return 1;
   }
-  System sys = read_data_file(argv[1]);
-  for (const auto& [ti, tj] : {std::pair{1, 3}, {1, 1}, {2, 2}, {3, 3}, {1, 2}}) create_bonds(sys, ti, tj, 1, 0.9, 1.1);
-  const double k = std::atof(argv[2]), r0 = std::atof(argv[3]), rc = std::atof(argv[4]), dt = std::atof(argv[5]);
-  const long steps = std::atol(argv[6]);
+  Session session;
+  session.options.quiet = true;
+  std::ifstream in(argv[1]);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  try {
+    execute_script(session, lines, argv[1]);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "culsm_paper_scheme: %s\n", e.what());
+    return e.code();
+  }
+  const System& sys = session.sys;
+  const double dt = std::atof(argv[2]);
+  const long steps = std::atol(argv[3]);
+  std::vector<int> fixed(sys.ptypes.size(), 0);
+  std::vector<double> vfix(sys.ptypes.size(), 0);
+  for (size_t t = 1; t < sys.ptypes.size(); ++t) {
+    fixed[t] = sys.ptypes[t].is_fixed();
+    vfix[t] = sys.ptypes[t].v_fixed[0];
+    if (sys.ptypes[t].mass != sys.ptypes[1].mass) {
+      std::fprintf(stderr, "culsm_paper_scheme: one mass for all types expected\n");
+      return 2;
+    }
+  }
   Arrays a{};
   a.n = static_cast<int>(sys.n());
   a.m = static_cast<int>(sys.m());
@@ -112,15 +135,16 @@ int main(int argc, char** argv) {
   a.vy = upload(sys.v[1]);
   a.fx = upload(std::vector<double>(a.n, 0));
   a.fy = upload(std::vector<double>(a.n, 0));
-  a.k = upload(std::vector<double>(a.m, k));
-  a.r0 = upload(std::vector<double>(a.m, r0));
-  a.code = upload(std::vector<double>(a.m, encode_cutoff(SpringStyle::leb, rc)));
+  a.k = upload(sys.k);
+  a.r0 = upload(sys.r0);
+  a.code = upload(sys.cutoff_code);
   a.si = upload(sys.si);
   a.sj = upload(sys.sj);
   a.type = upload(sys.type);
+  a.fixed = upload(fixed);
+  a.vfix = upload(vfix);
   a.hdtm = 0.5 * dt / sys.ptypes[1].mass;
   a.dt = dt;
-  a.vpull = 1e-4;
   const int b = 256, gn = (a.n + b - 1) / b, gm = (a.m + b - 1) / b;
   auto step = [&] {  // five launches, each followed by a device synchronisation, as the original
     zero_forces<<<gn, b>>>(a);

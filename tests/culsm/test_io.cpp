@@ -90,6 +90,21 @@ TEST(CreateBonds, FindsExactlyTheLatticeNeighbours) {
   EXPECT_EQ(sys.m(), static_cast<int64_t>(topology));
 }
 
+TEST(CreateBonds, SparseTypesAcrossALongSpecimen) {
+  // The two clamps of a long bar (a few particles each, 2000 spacings apart) span a box of
+  // mostly empty cells: the sparse cell list handles it (a dense grid refused it before).
+  const std::string dir = test::scratch_dir("io_create_bonds_sparse");
+  auto lat = test::triangular_lattice(2000, 4, 1, 2);
+  const size_t topology = lat.springs.size();
+  lat.springs.clear();
+  test::write_lattice(lat, dir + "/lat.data", 3, 1);
+  System sys = read_data_file(dir + "/lat.data");
+  EXPECT_EQ(create_bonds(sys, 2, 3, 1, 0.9, 1.1), 0);
+  for (int ti = 1; ti <= 3; ++ti)
+    for (int tj = ti; tj <= 3; ++tj) create_bonds(sys, ti, tj, 1, 0.9, 1.1);
+  EXPECT_EQ(sys.m(), static_cast<int64_t>(topology));
+}
+
 TEST(Dump, LammpsTextFormatSortedById) {
   const std::string dir = test::scratch_dir("io_dump");
   test::write_lattice(test::triangular_lattice(4, 3, 1, 1), dir + "/lat.data");

@@ -39,7 +39,8 @@ void DumpPipeline::start(size_t frame_reals) {
   for (int k = 0; k < writers; ++k) writers_.emplace_back([this] { work(); });
 }
 
-void DumpPipeline::take(Backend& backend, const System& sys, const std::vector<const DumpSpec*>& due) {
+void DumpPipeline::take(Backend& backend, const System& sys, const Segment& part,
+                        const std::vector<const DumpSpec*>& due) {
   if (due.empty()) return;
   const size_t reals = 2 * static_cast<size_t>(sys.dim) * static_cast<size_t>(sys.n());
   if (writers_.empty()) start(reals);
@@ -52,9 +53,9 @@ void DumpPipeline::take(Backend& backend, const System& sys, const std::vector<c
     free_.pop_back();
   }
   if (!frame->motion || frame->motion->size() != reals) frame->motion = backend.host_buffer(reals);
-  frame->copy = backend.copy_motion(frame->motion->data());
+  frame->copy = backend.copy_motion(frame->motion->data(), part);
   const bool stress = std::any_of(due.begin(), due.end(), [](const DumpSpec* d) { return d->needs_stress(); });
-  if (stress) backend.stress(frame->stress);
+  if (stress) backend.stress(frame->stress, part);
   frame->specs = due;
   frame->sys = &sys;
   frame->step = sys.step;

@@ -28,9 +28,10 @@ class DumpPipeline {
   DumpPipeline& operator=(const DumpPipeline&) = delete;
   ~DumpPipeline();  // writes what was taken, then stops the writers; errors are dropped here
 
-  // Takes the dumps `due` at sys.step (the stress, when one of them wants it, is computed now).
-  // Throws the error of an earlier dump, if one failed.
-  void take(Backend& backend, const System& sys, const std::vector<const DumpSpec*>& due);
+  // Takes the dumps `due` of the scene `sys` at sys.step, whose particles are `part` of what the
+  // backend holds (the stress, when one of them wants it, is computed now). Throws the error of
+  // an earlier dump, if one failed.
+  void take(Backend& backend, const System& sys, const Segment& part, const std::vector<const DumpSpec*>& due);
   // Waits until every dump taken so far is written; throws the first error.
   void finish();
 

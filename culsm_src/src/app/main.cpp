@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "app/ensemble.hpp"
 #include "app/session.hpp"
 #include "backend/backend.hpp"
 #include "io/errors.hpp"
@@ -24,6 +25,9 @@ constexpr const char* kHelp =
     "                           at most OMP_NUM_THREADS or all cores; results do not depend on it)\n"
     "  --step auto|two-pass|fused  the time step's kernels (same bits; auto: the backend's faster\n"
     "                           one, fused on CUDA where every spring of a type shares K, R0, RC)\n"
+    "  --ensemble LIST          run the scripts listed in LIST (one per line) as one ensemble:\n"
+    "                           packed onto one backend, each with its own outputs, bitwise as\n"
+    "                           if run alone; exit code of the first failed scene\n"
     "  --quiet                  no thermo table on stdout\n"
     "  --progress               progress bar on stderr even when it is not a terminal\n"
     "  --version                print version, commit and available backends\n"
@@ -71,6 +75,8 @@ culsm::Options parse_options(int argc, char** argv) {
       else if (st == "two-pass") opt.step = culsm::StepChoice::two_pass;
       else if (st == "fused") opt.step = culsm::StepChoice::fused;
       else usage_error("--step must be auto, two-pass or fused");
+    } else if (a == "--ensemble") {
+      opt.ensemble = value();
     } else if (a == "--quiet") {
       opt.quiet = true;
     } else if (a == "--progress") {
@@ -83,6 +89,7 @@ culsm::Options parse_options(int argc, char** argv) {
       usage_error("more than one script given");
     }
   }
+  if (!opt.ensemble.empty() && !opt.script.empty()) usage_error("--ensemble LIST takes no SCRIPT");
   return opt;
 }
 
@@ -99,6 +106,7 @@ int main(int argc, char** argv) {
   culsm::Session session;
   session.options = parse_options(argc, argv);
   try {
+    if (!session.options.ensemble.empty()) return culsm::run_ensemble(session.options, session.options.ensemble);
     std::vector<std::string> lines;
     std::string name = "<stdin>";
     if (session.options.script.empty()) {

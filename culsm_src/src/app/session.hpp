@@ -14,6 +14,7 @@
 namespace culsm {
 
 enum class BackendChoice { automatic, cpu, cuda };
+class Ensemble;
 
 struct Options {
   BackendChoice backend = BackendChoice::automatic;
@@ -22,6 +23,7 @@ struct Options {
   bool quiet = false;
   bool progress = false;  // forced on; otherwise only when stderr is a terminal
   std::string script;     // empty: standard input
+  std::string ensemble;   // --ensemble LIST
 };
 
 struct RestartSpec {
@@ -48,6 +50,7 @@ struct Session {
   RestartSpec restart;
   HaltSpec halt;
   int64_t last_output_step = -1;  // step whose outputs were written (no duplicates at run start)
+  Ensemble* ensemble = nullptr;   // set when the script is one scene of `culsm --ensemble`
 
   // Host state changed: the backend must reload before the next run.
   void touch(bool forces_changed) {
@@ -61,5 +64,9 @@ void execute_script(Session& session, const std::vector<std::string>& lines, con
 
 // `run DT N [upto]` (app/run.cpp).
 void run_command(Session& session, real dt, int64_t nsteps, bool upto, const Where& at);
+
+// The backend the options ask for (app/run.cpp), and the provenance line of outputs made on it.
+std::unique_ptr<Backend> choose_backend(const Options& opt);
+std::string provenance_of(const Backend& backend);
 
 }  // namespace culsm

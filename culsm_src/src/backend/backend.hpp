@@ -22,14 +22,27 @@ struct RunParams {
   real damping = 0;  // fix viscous gamma
 };
 
-// Quantities reduced over the whole system in a fixed order (thread-count independent).
+// A contiguous part of the loaded system that no spring leaves: one scene of a packed ensemble
+// (app/ensemble.cpp), or everything. Particles [p0, p0 + n), springs [s0, s0 + m) in the
+// backends' spring order (by lower end, so a closed part's springs are contiguous), particle
+// types t0 + 1 .. t0 + ntypes.
+struct Segment {
+  int64_t p0 = 0, n = 0;
+  int64_t s0 = 0, m = 0;
+  int t0 = 0, ntypes = 0;
+};
+
+// Quantities of one segment, reduced in a fixed order that depends only on the segment: a
+// segment of a packed system gives the same bits as the same scene loaded alone.
 struct Observation {
   real pe = 0;
   real ke = 0;
   int64_t intact = 0;  // springs engaged at the current positions
   int64_t broken = 0;  // the rest: broken for good, or reversible and beyond RC now
-  std::vector<std::array<real, 3>> reaction;  // per particle type: sum of spring forces on it
-  std::vector<std::array<real, 3>> anchor;    // per particle type: position of its fix anchor
+  // Per particle type of the segment (index 0 unused): the sum of the spring forces on the type's
+  // particles, and the position of its fix anchor.
+  std::vector<std::array<real, 3>> reaction;
+  std::vector<std::array<real, 3>> anchor;
 };
 
 // A device-to-host copy that may still be in flight; wait() returns once the bytes have landed.
@@ -66,15 +79,18 @@ class Backend {
   virtual void advance(int64_t nsteps) = 0;
   // Copies positions, velocities, forces and spring states back.
   virtual void fetch(System& sys) = 0;
-  virtual Observation observe() = 0;
+  // The whole loaded system as one segment.
+  virtual Segment whole() const = 0;
+  virtual std::vector<Observation> observe(const std::vector<Segment>& parts) = 0;
   // count reals of host memory for copy_motion.
   virtual std::unique_ptr<HostBuffer> host_buffer(size_t count);
-  // Enqueues a copy of the current positions and then velocities (D components of n values each,
-  // component-major) into out, which holds 2 D n reals. The steps advanced afterwards do not
-  // change what lands; the host may go on before it has (wait on the result).
-  virtual std::unique_ptr<PendingCopy> copy_motion(real* out) = 0;
-  // Per-particle virial (physics/virial.hpp), Voigt order, in System particle order.
-  virtual void stress(std::array<std::vector<real>, 6>& out) = 0;
+  // Enqueues a copy of the part's current positions and then velocities (D components of
+  // part.n values each, component-major) into out, which holds 2 D part.n reals. The steps
+  // advanced afterwards do not change what lands; the host may go on before it has (wait on the
+  // result).
+  virtual std::unique_ptr<PendingCopy> copy_motion(real* out, const Segment& part) = 0;
+  // Per-particle virial (physics/virial.hpp) of the part's particles, Voigt order.
+  virtual void stress(std::array<std::vector<real>, 6>& out, const Segment& part) = 0;
   // Index of the first particle with a non-finite position or velocity, or one moving faster than
   // the longest spring cutoff per step (FlatModel::runaway_v2); -1 when there is none.
   virtual int64_t first_unstable() = 0;

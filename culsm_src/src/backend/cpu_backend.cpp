@@ -17,16 +17,17 @@ namespace {
 
 constexpr int64_t kReduceBlock = 1024;
 
-// Sum of term(e) over [0, count): partial sums of fixed blocks, then the partials in order.
+// Sum of term(e) over [first, first + count): partial sums of fixed blocks counted from first,
+// then the partials in order.
 template <typename Term>
-real block_sum(int64_t count, int threads, Term term) {
+real block_sum(int64_t first, int64_t count, int threads, Term term) {
   const int64_t nblocks = (count + kReduceBlock - 1) / kReduceBlock;
   std::vector<real> partial(static_cast<size_t>(nblocks), 0);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int64_t b = 0; b < nblocks; ++b) {
     real acc = 0;
-    const int64_t end = std::min(count, (b + 1) * kReduceBlock);
-    for (int64_t e = b * kReduceBlock; e < end; ++e) acc += term(e);
+    const int64_t end = first + std::min(count, (b + 1) * kReduceBlock);
+    for (int64_t e = first + b * kReduceBlock; e < end; ++e) acc += term(e);
     partial[b] = acc;
   }
   real total = 0;
@@ -89,22 +90,25 @@ class CpuBackend final : public Backend {
     sys.forces_valid = forces_valid_;
   }
 
-  Observation observe() override {
-    Observation o;
-    dispatch([&](auto p) { observe_into(p, o); });
-    o.anchor.assign(model_.anchor.size(), {0, 0, 0});
-    for (size_t t = 0; t < model_.anchor.size(); ++t)
-      if (model_.anchor[t] >= 0)
-        for (int c = 0; c < model_.dim; ++c) o.anchor[t][c] = x_[c][model_.anchor[t]];
-    return o;
+  Segment whole() const override { return whole_segment(model_); }
+
+  std::vector<Observation> observe(const std::vector<Segment>& parts) override {
+    std::vector<std::array<real, 3>> reaction, anchor;
+    dispatch([&](auto p) { per_type_into(p, reaction, anchor); });
+    std::vector<Observation> out(parts.size());
+    for (size_t k = 0; k < parts.size(); ++k) {
+      dispatch([&](auto p) { totals_into(p, parts[k], out[k]); });
+      slice_types(reaction, anchor, parts[k], out[k]);
+    }
+    return out;
   }
 
   // The host is the device: the copy is done when this returns.
-  std::unique_ptr<PendingCopy> copy_motion(real* out) override {
-    const size_t n = static_cast<size_t>(model_.n);
+  std::unique_ptr<PendingCopy> copy_motion(real* out, const Segment& part) override {
+    const size_t n = static_cast<size_t>(part.n);
     for (int c = 0; c < model_.dim; ++c) {
-      std::copy(x_[c].begin(), x_[c].end(), out + c * n);
-      std::copy(v_[c].begin(), v_[c].end(), out + (model_.dim + c) * n);
+      std::copy_n(x_[c].begin() + part.p0, n, out + c * n);
+      std::copy_n(v_[c].begin() + part.p0, n, out + (model_.dim + c) * n);
     }
     struct Done final : PendingCopy {
       void wait() override {}
@@ -112,14 +116,14 @@ class CpuBackend final : public Backend {
     return std::make_unique<Done>();
   }
 
-  void stress(std::array<std::vector<real>, 6>& out) override {
-    for (auto& a : out) a.assign(static_cast<size_t>(model_.n), 0);
+  void stress(std::array<std::vector<real>, 6>& out, const Segment& part) override {
+    for (auto& a : out) a.assign(static_cast<size_t>(part.n), 0);
     dispatch([&](auto p) {
 #pragma omp parallel for schedule(static) num_threads(threads_)
-      for (int64_t i = 0; i < model_.n; ++i) {
+      for (int64_t k = 0; k < part.n; ++k) {
         real s[6];
-        stress_body(p, i, s);
-        for (int q = 0; q < 6; ++q) out[q][i] = s[q];
+        stress_body(p, part.p0 + k, s);
+        for (int q = 0; q < 6; ++q) out[q][k] = s[q];
       }
     });
   }
@@ -269,31 +273,33 @@ class CpuBackend final : public Backend {
   }
 
   template <int D>
-  void observe_into(const KernelData<D>& p, Observation& o) {
-    o.pe = block_sum(p.m, threads_, [&](int64_t s) { return spring_energy_body(p, s); });
-    o.ke = block_sum(p.n, threads_, [&](int64_t i) { return kinetic_energy_body(p, i); });
+  void totals_into(const KernelData<D>& p, const Segment& part, Observation& o) {
+    o.pe = block_sum(part.s0, part.m, threads_, [&](int64_t s) { return spring_energy_body(p, s); });
+    o.ke = block_sum(part.p0, part.n, threads_, [&](int64_t i) { return kinetic_energy_body(p, i); });
     int64_t broken = 0;
 #pragma omp parallel for schedule(static) reduction(+ : broken) num_threads(threads_)
-    for (int64_t s = 0; s < p.m; ++s) {
-      const int32_t i = p.si[s], j = p.sj[s];
-      real r2 = 0;
-      for (int c = 0; c < D; ++c) {
-        const real dc = p.x[c][j] - p.x[c][i];
-        r2 += dc * dc;
-      }
-      broken += engaged(p.code[s], r2) ? 0 : 1;
-    }
+    for (int64_t s = part.s0; s < part.s0 + part.m; ++s) broken += broken_body(p, s) ? 1 : 0;
     o.broken = broken;
-    o.intact = p.m - broken;
-    o.reaction.assign(model_.mass.size(), {0, 0, 0});
+    o.intact = part.m - broken;
+  }
+
+  // Reactions and anchor positions of every particle type of the loaded system.
+  template <int D>
+  void per_type_into(const KernelData<D>& p, std::vector<std::array<real, 3>>& reaction,
+                     std::vector<std::array<real, 3>>& anchor) {
+    reaction.assign(model_.mass.size(), {0, 0, 0});
     for (const int32_t i : model_.fixed_particles) {  // few particles: serial, fixed order
-      auto& r = o.reaction[p.type[i]];
+      auto& r = reaction[p.type[i]];
       for (int slot = 0; slot < p.width; ++slot) {
         real d[D];
         const real fac = slot_force(p, i, p.entry[slot * p.n + i], d);
         for (int c = 0; c < D; ++c) r[c] += fac * d[c];
       }
     }
+    anchor.assign(model_.anchor.size(), {0, 0, 0});
+    for (size_t t = 0; t < model_.anchor.size(); ++t)
+      if (model_.anchor[t] >= 0)
+        for (int c = 0; c < D; ++c) anchor[t][c] = p.x[c][model_.anchor[t]];
   }
 
   int requested_;

@@ -53,6 +53,20 @@ FlatModel flatten(const System& sys) {
   return fm;
 }
 
+Segment whole_segment(const FlatModel& model) {
+  return {0, model.n, 0, model.m, 0, static_cast<int>(model.mass.size()) - 1};
+}
+
+void slice_types(const std::vector<std::array<real, 3>>& reaction, const std::vector<std::array<real, 3>>& anchor,
+                 const Segment& part, Observation& o) {
+  o.reaction.assign(static_cast<size_t>(part.ntypes) + 1, {0, 0, 0});
+  o.anchor.assign(static_cast<size_t>(part.ntypes) + 1, {0, 0, 0});
+  for (int t = 1; t <= part.ntypes; ++t) {
+    o.reaction[t] = reaction[part.t0 + t];
+    o.anchor[t] = anchor[part.t0 + t];
+  }
+}
+
 bool build_slot_model(const FlatModel& model, SlotModel& out) {
   int32_t ntypes = 0;
   for (const int32_t t : model.stype) ntypes = std::max(ntypes, t);

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "backend/backend.hpp"
 #include "backend/kernel_data.hpp"
 #include "model/system.hpp"
 #include "model/topology.hpp"
@@ -40,6 +41,12 @@ struct FlatModel {
 };
 
 FlatModel flatten(const System& sys);
+
+// The whole model as one segment (backend.hpp).
+Segment whole_segment(const FlatModel& model);
+// Fills o.reaction and o.anchor with the part's types from the loaded system's per-type values.
+void slice_types(const std::vector<std::array<real, 3>>& reaction, const std::vector<std::array<real, 3>>& anchor,
+                 const Segment& part, Observation& o);
 
 // The fused step's view of the springs (kernel_data.hpp, fused_particle_body): per adjacency slot
 // the neighbour's index and a word holding the spring type and a broken flag, and per spring

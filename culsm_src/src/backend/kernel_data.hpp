@@ -151,29 +151,68 @@ CULSM_HD void particle_body(const KernelData<D>& p, int64_t i) {
 
 // Fused step: particle i evaluates its springs (force and breaking rule) from the current
 // positions p.x, in the same slot order as gather_spring_force, so the sums are the same bits.
+// With the width known (W > 0) every load is issued before any arithmetic or store: first the
+// slots' neighbours and words, then the neighbours' positions, and the broken flags are stored
+// last. A loop that loads, computes and (rarely) stores slot by slot would have to wait for
+// each slot's loads in turn, since a store to p.word may alias the next slot's loads: on a GPU
+// that chain of dependent memory latencies, not bandwidth, bounds the step.
 template <int D, int W>
 CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) {
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) out[c] = 0;
-  const int width = W > 0 ? W : p.width;
+  real xi[D];
   CULSM_UNROLL
-  for (int slot = 0; slot < width; ++slot) {
-    const int64_t at = slot * p.n + i;
-    const int32_t j = p.nbr[at];
-    const int32_t w = p.word[at];
-    const int32_t t = w & (kSlotBroken - 1);
-    const real code = (w & kSlotBroken) ? real(0) : p.type_code[t];
-    real d[D];
-    real r2 = 0;
+  for (int c = 0; c < D; ++c) xi[c] = p.x[c][i];
+  if constexpr (W > 0) {
+    int32_t j[W], w[W];
     CULSM_UNROLL
-    for (int c = 0; c < D; ++c) {
-      d[c] = p.x[c][j] - p.x[c][i];
-      r2 += d[c] * d[c];
+    for (int slot = 0; slot < W; ++slot) {
+      j[slot] = p.nbr[slot * p.n + i];
+      w[slot] = p.word[slot * p.n + i];
     }
-    const real fac = spring_force_factor(p.type_k[t], p.type_r0[t], code, r2);
-    if (next_cutoff_code(code, r2) != code) p.word[at] = w | kSlotBroken;  // the other end does the same
+    real d[W][D];
     CULSM_UNROLL
-    for (int c = 0; c < D; ++c) out[c] += fac * d[c];
+    for (int slot = 0; slot < W; ++slot) {
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) d[slot][c] = p.x[c][j[slot]] - xi[c];
+    }
+    uint32_t breaks = 0;
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot) {
+      const int32_t t = w[slot] & (kSlotBroken - 1);
+      const real code = (w[slot] & kSlotBroken) ? real(0) : p.type_code[t];
+      real r2 = 0;
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) r2 += d[slot][c] * d[slot][c];
+      const real fac = spring_force_factor(p.type_k[t], p.type_r0[t], code, r2);
+      if (next_cutoff_code(code, r2) != code) breaks |= 1u << slot;  // the other end does the same
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) out[c] += fac * d[slot][c];
+    }
+    if (breaks != 0) {
+      CULSM_UNROLL
+      for (int slot = 0; slot < W; ++slot)
+        if ((breaks >> slot) & 1u) p.word[slot * p.n + i] = w[slot] | kSlotBroken;
+    }
+  } else {
+    for (int slot = 0; slot < p.width; ++slot) {
+      const int64_t at = slot * p.n + i;
+      const int32_t j = p.nbr[at];
+      const int32_t w = p.word[at];
+      const int32_t t = w & (kSlotBroken - 1);
+      const real code = (w & kSlotBroken) ? real(0) : p.type_code[t];
+      real d[D];
+      real r2 = 0;
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) {
+        d[c] = p.x[c][j] - xi[c];
+        r2 += d[c] * d[c];
+      }
+      const real fac = spring_force_factor(p.type_k[t], p.type_r0[t], code, r2);
+      if (next_cutoff_code(code, r2) != code) p.word[at] = w | kSlotBroken;
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) out[c] += fac * d[c];
+    }
   }
 }
 
@@ -237,6 +276,19 @@ CULSM_HD real spring_energy_body(const KernelData<D>& p, int64_t s) {
     r2 += dc * dc;
   }
   return spring_energy(p.k[s], p.r0[s], p.code[s], r2);
+}
+
+// Whether spring s carries no force at the current positions (broken, or a cut spring beyond RC).
+template <int D>
+CULSM_HD bool broken_body(const KernelData<D>& p, int64_t s) {
+  const int32_t i = p.si[s], j = p.sj[s];
+  real r2 = 0;
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    const real dc = p.x[c][j] - p.x[c][i];
+    r2 += dc * dc;
+  }
+  return !engaged(p.code[s], r2);
 }
 
 template <int D>

@@ -23,42 +23,42 @@ int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, re
     if (sys.type[i] == ti || sys.type[i] == tj) cand.push_back(static_cast<int32_t>(i));
   if (cand.empty()) return 0;
 
-  // Cell list over the candidates' bounding box; cell edge rmax, so partners are in the 3^dim
-  // surrounding cells.
+  // Cell list over the candidates' bounding box, cell edge rmax, so partners are in the 3^dim
+  // surrounding cells. The cells are kept sparse (candidates sorted by cell index, each cell's
+  // range found by binary search): two clamp columns at opposite ends of a specimen span a box
+  // of mostly empty cells, which a dense grid would have to allocate.
   std::array<real, 3> lo{0, 0, 0}, hi{0, 0, 0};
   std::array<int64_t, 3> nc{1, 1, 1};
+  double total_cells = 1;
   for (int d = 0; d < dim; ++d) {
     lo[d] = hi[d] = sys.x[d][cand[0]];
     for (const int32_t i : cand) {
       lo[d] = std::min(lo[d], sys.x[d][i]);
       hi[d] = std::max(hi[d], sys.x[d][i]);
     }
-    nc[d] = std::max<int64_t>(1, static_cast<int64_t>((hi[d] - lo[d]) / rmax) + 1);
+    const double cells = std::floor((hi[d] - lo[d]) / rmax) + 1;
+    total_cells *= cells;
+    nc[d] = static_cast<int64_t>(std::min(cells, 9e18));
   }
-  const int64_t ncells = nc[0] * nc[1] * nc[2];
-  if (ncells > 16 * static_cast<int64_t>(cand.size()) + 1024)
-    throw std::invalid_argument("RMAX is too small for the particles' extent (too many cells)");
+  if (!(total_cells < 9e18))  // cell indices must fit in 64 bits
+    throw std::invalid_argument("RMAX is too small for the particles' extent (more than 9e18 cells)");
   auto cell_coord = [&](int32_t i, int d) {
     return std::min<int64_t>(nc[d] - 1, static_cast<int64_t>((sys.x[d][i] - lo[d]) / rmax));
   };
-  std::vector<int64_t> start(static_cast<size_t>(ncells) + 1, 0);
-  std::vector<int64_t> cell_of(cand.size());
+  auto cell_index = [&](const std::array<int64_t, 3>& c) { return (c[2] * nc[1] + c[1]) * nc[0] + c[0]; };
+  std::vector<std::pair<int64_t, int32_t>> by_cell(cand.size());  // (cell, particle), sorted
   for (size_t c = 0; c < cand.size(); ++c) {
-    int64_t idx = 0;
-    for (int d = dim - 1; d >= 0; --d) idx = idx * nc[d] + cell_coord(cand[c], d);
-    cell_of[c] = idx;
-    ++start[idx + 1];
+    std::array<int64_t, 3> cc{0, 0, 0};
+    for (int d = 0; d < dim; ++d) cc[d] = cell_coord(cand[c], d);
+    by_cell[c] = {cell_index(cc), cand[c]};
   }
-  for (int64_t c = 0; c < ncells; ++c) start[c + 1] += start[c];
-  std::vector<int32_t> members(cand.size());
-  {
-    std::vector<int64_t> fill(start.begin(), start.end() - 1);
-    for (size_t c = 0; c < cand.size(); ++c) members[fill[cell_of[c]]++] = cand[c];
-  }
+  std::sort(by_cell.begin(), by_cell.end());
 
+  // Pairs already joined: only springs between two candidates can collide with a new one.
+  auto is_cand = [&](int32_t i) { return sys.type[i] == ti || sys.type[i] == tj; };
   std::unordered_set<uint64_t> existing;
-  existing.reserve(static_cast<size_t>(sys.m()) * 2);
-  for (int64_t s = 0; s < sys.m(); ++s) existing.insert(pair_key(sys.si[s], sys.sj[s]));
+  for (int64_t s = 0; s < sys.m(); ++s)
+    if (is_cand(sys.si[s]) && is_cand(sys.sj[s])) existing.insert(pair_key(sys.si[s], sys.sj[s]));
 
   const real rmin2 = rmin * rmin, rmax2 = rmax * rmax;
   std::vector<std::pair<int32_t, int32_t>> found;
@@ -72,9 +72,10 @@ int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, re
           bool inside = true;
           for (int d = 0; d < 3; ++d) inside = inside && cc[d] >= 0 && cc[d] < nc[d];
           if (!inside) continue;
-          const int64_t idx = (cc[2] * nc[1] + cc[1]) * nc[0] + cc[0];
-          for (int64_t p = start[idx]; p < start[idx + 1]; ++p) {
-            const int32_t j = members[p];
+          const int64_t idx = cell_index(cc);
+          auto first = std::lower_bound(by_cell.begin(), by_cell.end(), std::pair<int64_t, int32_t>{idx, INT32_MIN});
+          for (auto it = first; it != by_cell.end() && it->first == idx; ++it) {
+            const int32_t j = it->second;
             if (j <= i) continue;  // each unordered pair once
             const bool types_match = (sys.type[i] == ti && sys.type[j] == tj) || (sys.type[i] == tj && sys.type[j] == ti);
             if (!types_match) continue;

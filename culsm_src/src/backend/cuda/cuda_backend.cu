@@ -84,12 +84,19 @@ __global__ void force_kernel(KernelData<D> p) {
   if (i < p.n) force_body(p, i);
 }
 
+// One reduction block: elements [begin, end), at most kReduceBlock of them. Blocks are counted
+// from the start of each segment, so a segment's partials do not depend on what else is loaded.
+struct BlockRange {
+  int64_t begin, end;
+};
+
 // Block partial sums of term(e) with a fixed shared-memory tree: same order on every run.
 template <int D, typename Term>
-__global__ void partial_sum_kernel(KernelData<D> p, int64_t count, Term term, real* partial) {
+__global__ void partial_sum_kernel(KernelData<D> p, const BlockRange* blocks, Term term, real* partial) {
   __shared__ real buf[kReduceBlock];
-  const int64_t e = blockIdx.x * static_cast<int64_t>(kReduceBlock) + threadIdx.x;
-  buf[threadIdx.x] = e < count ? term(p, e) : real(0);
+  const BlockRange b = blocks[blockIdx.x];
+  const int64_t e = b.begin + threadIdx.x;
+  buf[threadIdx.x] = e < b.end ? term(p, e) : real(0);
   __syncthreads();
   for (int stride = kReduceBlock / 2; stride > 0; stride /= 2) {
     if (static_cast<int>(threadIdx.x) < stride) buf[threadIdx.x] += buf[threadIdx.x + stride];
@@ -106,18 +113,11 @@ struct KineticEnergyTerm {
   template <int D>
   __device__ real operator()(const KernelData<D>& p, int64_t i) const { return kinetic_energy_body(p, i); }
 };
-
-template <int D>
-__global__ void broken_count_kernel(KernelData<D> p, unsigned long long* count) {
-  const int64_t s = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
-  if (s >= p.m) return;
-  real r2 = 0;
-  for (int c = 0; c < D; ++c) {
-    const real dc = p.x[c][p.sj[s]] - p.x[c][p.si[s]];
-    r2 += dc * dc;
-  }
-  if (!engaged(p.code[s], r2)) atomicAdd(count, 1ull);  // integer: exact in any order
-}
+// Counts as reals: exact below 2^53, so the tree order cannot change them.
+struct BrokenTerm {
+  template <int D>
+  __device__ real operator()(const KernelData<D>& p, int64_t s) const { return broken_body(p, s) ? real(1) : real(0); }
+};
 
 // Spring force on each fixed particle (summed on the host in particle order).
 template <int D>
@@ -135,13 +135,14 @@ __global__ void reaction_kernel(KernelData<D> p, const int32_t* particles, int64
   for (int c = 0; c < D; ++c) out[c * count + k] = acc[c];
 }
 
+// Stress of particles [first, first + count) into out (6 x count, Voigt-major).
 template <int D>
-__global__ void stress_kernel(KernelData<D> p, real* out) {
-  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
-  if (i >= p.n) return;
+__global__ void stress_kernel(KernelData<D> p, int64_t first, int64_t count, real* out) {
+  const int64_t k = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (k >= count) return;
   real s[6];
-  stress_body(p, i, s);
-  for (int q = 0; q < 6; ++q) out[q * p.n + i] = s[q];
+  stress_body(p, first + k, s);
+  for (int q = 0; q < 6; ++q) out[q * count + k] = s[q];
 }
 
 template <int D>
@@ -271,7 +272,7 @@ class CudaBackend final : public Backend {
     }
     reaction_.resize(3 * std::max<size_t>(1, model_.fixed_particles.size()));
     stress_.resize(0);  // allocated by the first dump that wants stress (counted in check_fits)
-    partial_.resize(static_cast<size_t>(std::max<int64_t>(model_.n, model_.m) / kReduceBlock + 2));
+    table_parts_.clear();  // block tables are rebuilt for the new model on the next observe
     counter_.resize(1);
     forces_valid_ = sys.forces_valid;
     clear_graphs();
@@ -319,58 +320,85 @@ class CudaBackend final : public Backend {
     sys.forces_valid = forces_valid_;
   }
 
-  Observation observe() override {
-    Observation o;
+  Segment whole() const override { return whole_segment(model_); }
+
+  // Every part's energies and counts in three reduction launches and one synchronisation, so
+  // an ensemble of hundreds of scenes costs what one scene does.
+  std::vector<Observation> observe(const std::vector<Segment>& parts) override {
+    set_block_tables(parts);
+    const size_t ns = spring_blocks_.size(), np = particle_blocks_.size();
+    std::vector<real> partial(2 * ns + np);
+    const int64_t nf = static_cast<int64_t>(model_.fixed_particles.size());
+    std::vector<real> forces(static_cast<size_t>(3 * nf), 0);
+    std::vector<std::array<real, 3>> anchor(model_.anchor.size(), {0, 0, 0});
     dispatch([&](auto p) {
-      o.pe = block_sum(p, p.m, SpringEnergyTerm{});
-      o.ke = block_sum(p, p.n, KineticEnergyTerm{});
-      unsigned long long broken = 0;
-      CULSM_CUDA_CHECK(cudaMemsetAsync(counter_.get(), 0, sizeof broken, stream_));
-      if (p.m > 0) broken_count_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p, counter_.get());
+      real* out = partial_.get();
+      if (ns > 0) {
+        partial_sum_kernel<<<ns, kReduceBlock, 0, stream_>>>(p, spring_blocks_dev_.get(), SpringEnergyTerm{}, out);
+        partial_sum_kernel<<<ns, kReduceBlock, 0, stream_>>>(p, spring_blocks_dev_.get(), BrokenTerm{}, out + ns);
+      }
+      if (np > 0)
+        partial_sum_kernel<<<np, kReduceBlock, 0, stream_>>>(p, particle_blocks_dev_.get(), KineticEnergyTerm{},
+                                                              out + 2 * ns);
       CULSM_CUDA_CHECK(cudaGetLastError());
-      CULSM_CUDA_CHECK(cudaMemcpyAsync(&broken, counter_.get(), sizeof broken, cudaMemcpyDeviceToHost, stream_));
-      const int64_t nf = static_cast<int64_t>(model_.fixed_particles.size());
-      std::vector<real> forces(static_cast<size_t>(3 * nf), 0);
+      if (!partial.empty())
+        CULSM_CUDA_CHECK(
+            cudaMemcpyAsync(partial.data(), out, partial.size() * sizeof(real), cudaMemcpyDeviceToHost, stream_));
       if (nf > 0) {
         reaction_kernel<<<blocks_for(nf), kBlock, 0, stream_>>>(p, fixed_particles_.get(), nf, reaction_.get());
         CULSM_CUDA_CHECK(cudaGetLastError());
         CULSM_CUDA_CHECK(cudaMemcpyAsync(forces.data(), reaction_.get(), forces.size() * sizeof(real),
                                          cudaMemcpyDeviceToHost, stream_));
       }
-      o.anchor.assign(model_.anchor.size(), {0, 0, 0});
       for (size_t t = 0; t < model_.anchor.size(); ++t)
         if (model_.anchor[t] >= 0)
           for (int c = 0; c < model_.dim; ++c)
-            CULSM_CUDA_CHECK(cudaMemcpyAsync(&o.anchor[t][c], x_[c].get() + model_.anchor[t], sizeof(real),
+            CULSM_CUDA_CHECK(cudaMemcpyAsync(&anchor[t][c], x_[c].get() + model_.anchor[t], sizeof(real),
                                              cudaMemcpyDeviceToHost, stream_));
       CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
-      o.broken = static_cast<int64_t>(broken);
-      o.intact = p.m - o.broken;
-      o.reaction.assign(model_.mass.size(), {0, 0, 0});
-      for (int64_t k = 0; k < nf; ++k)  // particle order, as the CPU backend
-        for (int c = 0; c < model_.dim; ++c) o.reaction[model_.type[model_.fixed_particles[k]]][c] += forces[c * nf + k];
     });
-    return o;
+    std::vector<std::array<real, 3>> reaction(model_.mass.size(), {0, 0, 0});
+    for (int64_t k = 0; k < nf; ++k)  // particle order, as the CPU backend
+      for (int c = 0; c < model_.dim; ++c) reaction[model_.type[model_.fixed_particles[k]]][c] += forces[c * nf + k];
+    std::vector<Observation> obs(parts.size());
+    for (size_t k = 0; k < parts.size(); ++k) {
+      Observation& o = obs[k];
+      real broken = 0;
+      for (size_t b = spring_first_[k]; b < spring_first_[k + 1]; ++b) {  // block order
+        o.pe += partial[b];
+        broken += partial[ns + b];
+      }
+      for (size_t b = particle_first_[k]; b < particle_first_[k + 1]; ++b) o.ke += partial[2 * ns + b];
+      o.broken = static_cast<int64_t>(broken);
+      o.intact = parts[k].m - o.broken;
+      slice_types(reaction, anchor, parts[k], o);
+    }
+    return obs;
   }
 
   std::unique_ptr<HostBuffer> host_buffer(size_t count) override { return std::make_unique<PinnedBuffer>(count); }
 
   // Enqueued on the step stream, so the batches launched after it wait for it to have read the
   // state: the host goes on at once and the writer thread waits on the event.
-  std::unique_ptr<PendingCopy> copy_motion(real* out) override {
-    const size_t n = static_cast<size_t>(model_.n);
+  std::unique_ptr<PendingCopy> copy_motion(real* out, const Segment& part) override {
+    const size_t n = static_cast<size_t>(part.n);
     for (int c = 0; c < model_.dim; ++c) {
-      CULSM_CUDA_CHECK(cudaMemcpyAsync(out + c * n, x_[c].get(), n * sizeof(real), cudaMemcpyDeviceToHost, stream_));
-      CULSM_CUDA_CHECK(cudaMemcpyAsync(out + (model_.dim + c) * n, v_[c].get(), n * sizeof(real),
+      CULSM_CUDA_CHECK(cudaMemcpyAsync(out + c * n, x_[c].get() + part.p0, n * sizeof(real), cudaMemcpyDeviceToHost,
+                                       stream_));
+      CULSM_CUDA_CHECK(cudaMemcpyAsync(out + (model_.dim + c) * n, v_[c].get() + part.p0, n * sizeof(real),
                                        cudaMemcpyDeviceToHost, stream_));
     }
     return std::make_unique<EventCopy>(stream_);
   }
 
-  void stress(std::array<std::vector<real>, 6>& out) override {
-    const size_t n = static_cast<size_t>(model_.n);
-    stress_.resize(6 * n);
-    dispatch([&](auto p) { stress_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p, stress_.get()); });
+  void stress(std::array<std::vector<real>, 6>& out, const Segment& part) override {
+    const size_t n = static_cast<size_t>(part.n);
+    for (auto& a : out) a.clear();
+    if (n == 0) return;
+    stress_.resize(6 * static_cast<size_t>(model_.n));
+    dispatch([&](auto p) {
+      stress_kernel<<<blocks_for(part.n), kBlock, 0, stream_>>>(p, part.p0, part.n, stress_.get());
+    });
     CULSM_CUDA_CHECK(cudaGetLastError());
     std::vector<real> all;
     stress_.download(all, 6 * n, stream_);
@@ -432,20 +460,33 @@ class CudaBackend final : public Backend {
     else fn(view<3>());
   }
 
-  template <int D, typename Term>
-  real block_sum(const KernelData<D>& p, int64_t count, Term term) {
-    if (count == 0) return 0;
-    const int nblocks = static_cast<int>((count + kReduceBlock - 1) / kReduceBlock);
-    partial_sum_kernel<<<nblocks, kReduceBlock, 0, stream_>>>(p, count, term, partial_.get());
-    CULSM_CUDA_CHECK(cudaGetLastError());
-    std::vector<real> partial(static_cast<size_t>(nblocks));
-    CULSM_CUDA_CHECK(cudaMemcpyAsync(partial.data(), partial_.get(), partial.size() * sizeof(real),
-                                     cudaMemcpyDeviceToHost, stream_));
-    CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
-    real total = 0;
-    for (const real v : partial) total += v;  // block order
-    return total;
+  // Reduction blocks of each part (counted from the part's start), uploaded when the parts change.
+  void set_block_tables(const std::vector<Segment>& parts) {
+    auto same = [](const Segment& a, const Segment& b) {
+      return a.p0 == b.p0 && a.n == b.n && a.s0 == b.s0 && a.m == b.m;
+    };
+    if (parts.size() == table_parts_.size() && std::equal(parts.begin(), parts.end(), table_parts_.begin(), same))
+      return;
+    table_parts_ = parts;
+    spring_blocks_.clear();
+    particle_blocks_.clear();
+    spring_first_.assign(1, 0);
+    particle_first_.assign(1, 0);
+    auto add = [](std::vector<BlockRange>& blocks, int64_t first, int64_t count) {
+      for (int64_t b = first; b < first + count; b += kReduceBlock)
+        blocks.push_back({b, std::min<int64_t>(b + kReduceBlock, first + count)});
+    };
+    for (const Segment& part : parts) {
+      add(spring_blocks_, part.s0, part.m);
+      add(particle_blocks_, part.p0, part.n);
+      spring_first_.push_back(spring_blocks_.size());
+      particle_first_.push_back(particle_blocks_.size());
+    }
+    spring_blocks_dev_.upload(spring_blocks_, stream_);
+    particle_blocks_dev_.upload(particle_blocks_, stream_);
+    partial_.resize(std::max<size_t>(1, 2 * spring_blocks_.size() + particle_blocks_.size()));
   }
+
 
   // One batch: initial half step, nsteps - 1 fused steps, a final step; captured once per length.
   // Fused batch: one kernel per step, positions ping-pong between the two buffers.
@@ -516,7 +557,8 @@ class CudaBackend final : public Backend {
                                 + (fused_ ? D * sizeof(real) + 2 * W * sizeof(int32_t) : 0);  // x', slots
     const size_t per_spring = 2 * sizeof(int32_t) + 3 * sizeof(real)  // ends, K, R0, code
                               + (fused_ ? 0 : D * sizeof(real));        // stored spring force
-    needed_bytes_ = n * per_particle + m * per_spring + 2 * (std::max(n, m) / kReduceBlock + 2) * sizeof(real);
+    const size_t reductions = ((2 * m + n) / kReduceBlock + 2) * (sizeof(real) + sizeof(BlockRange));
+    needed_bytes_ = n * per_particle + m * per_spring + reductions;
     CULSM_CUDA_CHECK(cudaMemGetInfo(&free_bytes_, &total_bytes_));
     if (needed_bytes_ > free_bytes_)
       throw ResourceError("scene of " + std::to_string(n) + " particles and " + std::to_string(m - 1) +
@@ -547,6 +589,10 @@ class CudaBackend final : public Backend {
   DeviceBuffer<int32_t> type_, fixed_mask_, si_, sj_, entry_, fixed_particles_;
   DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, reaction_, stress_, partial_;
   DeviceBuffer<unsigned long long> counter_;
+  std::vector<Segment> table_parts_;
+  std::vector<BlockRange> spring_blocks_, particle_blocks_;
+  std::vector<size_t> spring_first_, particle_first_;  // per part: its first block (and one past the last part)
+  DeviceBuffer<BlockRange> spring_blocks_dev_, particle_blocks_dev_;
   std::map<int64_t, cudaGraphExec_t> graphs_;
 };
 
