@@ -44,6 +44,15 @@ times.sort()
 print(f"d2d copy: {2 * 8 * n / times[len(times) // 2] / 1e12:.3f} TB/s (median of 10, 2 GiB)")
 PY
 
+# The specimen of about N particles (bench/throughput_lattice.py), bonded once; every run then
+# starts from its checkpoint ($scenes/in.N.setup reads it): 16M particles take ~30 s to bond.
+prepare() {
+  local data=$scenes/lat$1.data ckpt=$scenes/lat$1.restart
+  [ -f "$data.setup" ] || python3 bench/throughput_lattice.py "$1" "$data" >/dev/null
+  [ -f "$ckpt" ] || { cat "$data.setup"; printf "restart %s 10\nrun 0.1 10\n" "$ckpt"; } | build-gpu/bin/culsm --quiet
+  printf "read_restart %s\n" "$ckpt" >"$scenes/in.$1.setup"
+}
+
 echo "== throughput: particle-steps/s (notched three-phase lattice, bench/throughput_lattice.py; pulled clamp; no output)"
 scenes=/tmp/culsm-scenes
 mkdir -p "$scenes"
@@ -51,15 +60,15 @@ mkdir -p "$scenes"
 for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:500}; do
   n=${spec%%:*}
   steps=${spec##*:}
+  prepare "$n"
   data=$scenes/lat$n.data
-  [ -f "$data.setup" ] || python3 bench/throughput_lattice.py "$n" "$data" >/dev/null
-  { cat "$data.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$steps"; } >"$scenes/in.$n"
-  { cat "$data.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$((steps / 10))"; } >"$scenes/in.$n.cpu"
+  { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$steps"; } >"$scenes/in.$n"
+  { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$((steps / 10))"; } >"$scenes/in.$n.cpu"
   for backend in ${VARIANTS:-two-pass fused paper cpu}; do
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
       two-pass|fused) line=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
-      paper) line=$(build-gpu/bin/culsm_paper_scheme "$data.setup" 0.1 "$steps" 2>&1 | tail -1) ;;
+      paper) line=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1 | tail -1) ;;
       cpu) line=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
       *) echo "unknown variant $backend"; exit 2 ;;
     esac
@@ -69,6 +78,7 @@ done
 
 [ "${CADENCE:-1}" = 0 ] && exit 0
 echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"
+prepare 47000
 data=$scenes/lat47000.data
 { cat "$data.setup"; printf "thermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
   "$scenes" "$scenes"; } >"$scenes/in.cadence"
@@ -78,3 +88,21 @@ for step in two-pass fused; do
   build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence"
   echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/cadence.txt"
 done
+
+[ "${ENSEMBLE:-256}" = 0 ] && exit 0
+nens=${ENSEMBLE:-256}
+echo "== ensemble: $nens scenes of 12k particles (clamp speeds 1e-4 .. 2e-4), one process, thermo every 1000"
+ens=$scenes/ensemble
+mkdir -p "$ens"
+prepare 12000
+: >"$ens/list"
+for k in $(seq 0 $((nens - 1))); do
+  v=$(awk "BEGIN{print 1e-4 * (1 + $k / $nens)}")
+  printf "read_restart %s\nfix 3 %s 0 0\nthermo 1000 %s/thermo.%d.csv\nrun 0.1 10\nrun 0.1 5000\n" \
+    "$scenes/lat12000.restart" "$v" "$ens" "$k" >"$ens/in.$k"
+  echo "$ens/in.$k" >>"$ens/list"
+done
+start=$EPOCHREALTIME
+build-gpu/bin/culsm --ensemble "$ens/list" | grep "Loop time" | tail -1 | tee "$OUT/ensemble.txt"
+echo "ensemble wall: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$ens"/thermo.*.csv | wc -l) thermo files" | tee -a "$OUT/ensemble.txt"
+echo "one scene alone: $(build-gpu/bin/culsm "$ens/in.0" | grep 'Loop time' | tail -1)" | tee -a "$OUT/ensemble.txt"

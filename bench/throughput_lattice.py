@@ -14,7 +14,10 @@ usage: throughput_lattice.py NPARTICLES OUT.data
 """
 from __future__ import annotations
 
+import io
+import os
 import sys
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -50,6 +53,21 @@ def phases(x: np.ndarray, y: np.ndarray, seed: int = 7) -> np.ndarray:
     return np.where(field < soft_cut, 4, np.where(field > stiff_cut, 5, 1))
 
 
+def _format(rows: np.ndarray) -> str:
+    buf = io.StringIO()
+    np.savetxt(buf, rows, fmt="%d %d %.17g %.17g %g")
+    return buf.getvalue()
+
+
+def atom_lines(rows: np.ndarray) -> str:
+    """The Atoms rows as text, formatted by all cores (16M rows take ~80 s on one)."""
+    chunks = np.array_split(rows, max(1, min(64, len(rows) // 100_000)))
+    if len(chunks) == 1:
+        return _format(rows)
+    with ProcessPoolExecutor(max_workers=os.cpu_count()) as pool:
+        return "".join(pool.map(_format, chunks))
+
+
 def write_lattice(n_target: int, path: str) -> int:
     ny = max(4, int(round(np.sqrt(n_target / 1.5))))
     nx = max(8, int(round(n_target / ny)))
@@ -65,7 +83,7 @@ def write_lattice(n_target: int, path: str) -> int:
         f.write(f"notched three-phase triangular lattice {nx} x {ny}\n\n{n} atoms\n5 atom types\n\n")
         f.write(f"-1 {nx + 1} xlo xhi\n-1 {y.max() + 1} ylo yhi\n-0.5 0.5 zlo zhi\n\n")
         f.write("Masses\n\n" + "".join(f"{k} 1\n" for k in range(1, 6)) + "\nAtoms # atomic\n\n")
-        np.savetxt(f, np.column_stack([np.arange(1, n + 1), t, x, y, np.zeros(n)]), fmt="%d %d %.17g %.17g %g")
+        f.write(atom_lines(np.column_stack([np.arange(1, n + 1), t, x, y, np.zeros(n)])))
     with open(path + ".setup", "w") as f:
         f.write(f"read_data {path}\n")
         f.writelines(f"create_bonds {a} {b} {s} 0.9 1.1\n" for a, b, s in PAIRS)

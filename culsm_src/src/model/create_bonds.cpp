@@ -65,30 +65,29 @@ int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, re
   for (const int32_t i : cand) {
     std::array<int64_t, 3> ci{0, 0, 0};
     for (int d = 0; d < dim; ++d) ci[d] = cell_coord(i, d);
+    // The three cells dx = -1..1 of a row are consecutive indices: one search per row.
     for (int64_t dz = (dim == 3 ? -1 : 0); dz <= (dim == 3 ? 1 : 0); ++dz)
-      for (int64_t dy = -1; dy <= 1; ++dy)
-        for (int64_t dx = -1; dx <= 1; ++dx) {
-          const std::array<int64_t, 3> cc{ci[0] + dx, ci[1] + dy, ci[2] + dz};
-          bool inside = true;
-          for (int d = 0; d < 3; ++d) inside = inside && cc[d] >= 0 && cc[d] < nc[d];
-          if (!inside) continue;
-          const int64_t idx = cell_index(cc);
-          auto first = std::lower_bound(by_cell.begin(), by_cell.end(), std::pair<int64_t, int32_t>{idx, INT32_MIN});
-          for (auto it = first; it != by_cell.end() && it->first == idx; ++it) {
-            const int32_t j = it->second;
-            if (j <= i) continue;  // each unordered pair once
-            const bool types_match = (sys.type[i] == ti && sys.type[j] == tj) || (sys.type[i] == tj && sys.type[j] == ti);
-            if (!types_match) continue;
-            real r2 = 0;
-            for (int d = 0; d < dim; ++d) {
-              const real dd = sys.x[d][j] - sys.x[d][i];
-              r2 += dd * dd;
-            }
-            if (r2 < rmin2 || r2 > rmax2) continue;
-            if (existing.count(pair_key(i, j))) continue;
-            found.emplace_back(i, j);
+      for (int64_t dy = -1; dy <= 1; ++dy) {
+        const int64_t cy = ci[1] + dy, cz = ci[2] + dz;
+        if (cy < 0 || cy >= nc[1] || cz < 0 || cz >= nc[2]) continue;
+        const int64_t first = cell_index({std::max<int64_t>(0, ci[0] - 1), cy, cz});
+        const int64_t last = cell_index({std::min<int64_t>(nc[0] - 1, ci[0] + 1), cy, cz});
+        auto it = std::lower_bound(by_cell.begin(), by_cell.end(), std::pair<int64_t, int32_t>{first, INT32_MIN});
+        for (; it != by_cell.end() && it->first <= last; ++it) {
+          const int32_t j = it->second;
+          if (j <= i) continue;  // each unordered pair once
+          const bool types_match = (sys.type[i] == ti && sys.type[j] == tj) || (sys.type[i] == tj && sys.type[j] == ti);
+          if (!types_match) continue;
+          real r2 = 0;
+          for (int d = 0; d < dim; ++d) {
+            const real dd = sys.x[d][j] - sys.x[d][i];
+            r2 += dd * dd;
           }
+          if (r2 < rmin2 || r2 > rmax2) continue;
+          if (existing.count(pair_key(i, j))) continue;
+          found.emplace_back(i, j);
         }
+      }
   }
   std::sort(found.begin(), found.end());
   for (const auto& [i, j] : found) {
