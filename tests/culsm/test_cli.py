@@ -20,7 +20,8 @@ def test_version_and_help(culsm_bin: Path) -> None:
     assert h.returncode == 0 and "--backend auto|cpu|cuda" in h.stdout and "exit codes" in h.stdout
 
 
-@pytest.mark.parametrize("args", [["--bogus"], ["--backend", "gpu", "x.in"], ["--threads", "0x"], ["a.in", "b.in"]])
+@pytest.mark.parametrize("args", [["--bogus"], ["--backend", "gpu", "x.in"], ["--threads", "0x"], ["a.in", "b.in"],
+                                  ["--step", "fast", "x.in"], ["--ensemble", "list", "x.in"], ["--ensemble"]])
 def test_usage_errors_exit_1(culsm_bin: Path, args: list[str]) -> None:
     res = culsm(culsm_bin, *args)
     assert res.returncode == 1, res.stderr
@@ -82,3 +83,23 @@ def test_thermo_is_reported_in_the_table_on_stdout(culsm_bin: Path, tmp_path: Pa
     header = next(line for line in res.stdout.splitlines() if "step" in line and "pe" in line)
     assert header.split()[:3] == ["step", "time", "pe"]
     assert "Loop time of" in res.stdout
+
+
+def test_ensemble_reports_each_failed_scene_and_exits_with_the_first_code(culsm_bin: Path, tmp_path: Path) -> None:
+    # Three scenes: one good, one with a bad line (exit 2), one unstable (exit 3); the good one's
+    # thermo must equal its run alone, and the errors come in list order.
+    good = f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nfix 1 0 0 0\nfix 2 1e-4 0 0\nthermo 10 {{out}}\nrun 1 200\n"
+    (tmp_path / "a.in").write_text(good.format(out="a.csv"))
+    (tmp_path / "b.in").write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nmass 7 1\nrun 1 10\n")
+    (tmp_path / "c.in").write_text(f"read_data {GOOD}\nbond 1 cut 1e-3 10 10.1\nfix 2 1e-4 0 0\nrun 1e6 100\n")
+    (tmp_path / "alone.in").write_text(good.format(out="alone.csv"))
+    (tmp_path / "list").write_text("# sweep\na.in\nb.in\n\nc.in\n")
+    res = culsm(culsm_bin, "--ensemble", "list", cwd=tmp_path)
+    assert res.returncode == 2, res.stderr
+    errors = [line for line in res.stderr.splitlines() if line.startswith("culsm: error: scene")]
+    assert [e.split()[3].rstrip(":") for e in errors] == ["b.in", "c.in"], res.stderr
+    assert "b.in:3:" in errors[0] and "unstable" in errors[1]
+    assert culsm(culsm_bin, "--quiet", "alone.in", cwd=tmp_path).returncode == 0
+    assert (tmp_path / "a.csv").read_text() == (tmp_path / "alone.csv").read_text()
+    missing = culsm(culsm_bin, "--ensemble", "nolist", cwd=tmp_path)
+    assert missing.returncode == 2 and "nolist: cannot open ensemble list" in missing.stderr
