@@ -119,6 +119,14 @@ struct BrokenTerm {
   __device__ real operator()(const KernelData<D>& p, int64_t s) const { return broken_body(p, s) ? real(1) : real(0); }
 };
 
+// Position of each type's fix anchor (-1: none), 3 per type.
+template <int D>
+__global__ void anchor_kernel(KernelData<D> p, const int64_t* anchor, int64_t ntypes, real* out) {
+  const int64_t t = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (t >= ntypes) return;
+  for (int c = 0; c < 3; ++c) out[3 * t + c] = (anchor[t] >= 0 && c < D) ? p.x[c][anchor[t]] : real(0);
+}
+
 // Spring force on each fixed particle (summed on the host in particle order).
 template <int D>
 __global__ void reaction_kernel(KernelData<D> p, const int32_t* particles, int64_t count, real* out) {
@@ -271,6 +279,8 @@ class CudaBackend final : public Backend {
       for (auto* b : {&nbr_, &word_, &first_slot_}) b->resize(0);
     }
     reaction_.resize(3 * std::max<size_t>(1, model_.fixed_particles.size()));
+    anchor_dev_.upload(model_.anchor, stream_);
+    anchor_out_.resize(3 * model_.anchor.size());
     stress_.resize(0);  // allocated by the first dump that wants stress (counted in check_fits)
     table_parts_.clear();  // block tables are rebuilt for the new model on the next observe
     counter_.resize(1);
@@ -330,6 +340,7 @@ class CudaBackend final : public Backend {
     std::vector<real> partial(2 * ns + np);
     const int64_t nf = static_cast<int64_t>(model_.fixed_particles.size());
     std::vector<real> forces(static_cast<size_t>(3 * nf), 0);
+    const int64_t nt = static_cast<int64_t>(model_.anchor.size());
     std::vector<std::array<real, 3>> anchor(model_.anchor.size(), {0, 0, 0});
     dispatch([&](auto p) {
       real* out = partial_.get();
@@ -350,11 +361,12 @@ class CudaBackend final : public Backend {
         CULSM_CUDA_CHECK(cudaMemcpyAsync(forces.data(), reaction_.get(), forces.size() * sizeof(real),
                                          cudaMemcpyDeviceToHost, stream_));
       }
-      for (size_t t = 0; t < model_.anchor.size(); ++t)
-        if (model_.anchor[t] >= 0)
-          for (int c = 0; c < model_.dim; ++c)
-            CULSM_CUDA_CHECK(cudaMemcpyAsync(&anchor[t][c], x_[c].get() + model_.anchor[t], sizeof(real),
-                                             cudaMemcpyDeviceToHost, stream_));
+      if (nt > 0) {  // one kernel and one copy however many scenes a packed ensemble holds
+        anchor_kernel<<<blocks_for(nt), kBlock, 0, stream_>>>(p, anchor_dev_.get(), nt, anchor_out_.get());
+        CULSM_CUDA_CHECK(cudaGetLastError());
+        CULSM_CUDA_CHECK(cudaMemcpyAsync(anchor.data(), anchor_out_.get(), anchor.size() * sizeof anchor[0],
+                                         cudaMemcpyDeviceToHost, stream_));
+      }
       CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
     });
     std::vector<std::array<real, 3>> reaction(model_.mass.size(), {0, 0, 0});
@@ -589,6 +601,8 @@ class CudaBackend final : public Backend {
   DeviceBuffer<int32_t> type_, fixed_mask_, si_, sj_, entry_, fixed_particles_;
   DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, reaction_, stress_, partial_;
   DeviceBuffer<unsigned long long> counter_;
+  DeviceBuffer<int64_t> anchor_dev_;
+  DeviceBuffer<real> anchor_out_;
   std::vector<Segment> table_parts_;
   std::vector<BlockRange> spring_blocks_, particle_blocks_;
   std::vector<size_t> spring_first_, particle_first_;  // per part: its first block (and one past the last part)
