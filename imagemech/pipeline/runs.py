@@ -21,14 +21,27 @@ from imagemech.pipeline.scenes import load_scene
 
 log = logging.getLogger(__name__)
 
-_PROVENANCE = re.compile(r"culsm (?P<version>\S+) commit (?P<commit>\S+) backend (?P<backend>.+?) "
-                         r"threads (?P<threads>\d+) precision (?P<precision>\S+)")
+# "backend" is the engine's own description: "cpu threads 2 [fused]" or
+# "cuda device 0 (NVIDIA H100 80GB HBM3) fused|two-pass".
+_PROVENANCE = re.compile(r"culsm (?P<version>\S+) commit (?P<commit>\S+) backend (?P<describe>.+?) "
+                         r"precision (?P<precision>\S+)")
+_CPU = re.compile(r"^cpu threads (?P<threads>\d+)(?: (?P<step>fused))?$")
+_CUDA = re.compile(r"^cuda device (?P<device>\d+) \((?P<gpu>.*)\) (?P<step>fused|two-pass)$")
 
 
 def parse_provenance(line: str) -> dict[str, str]:
-    """Fields of CuLSM's thermo provenance line (empty if it does not match)."""
+    """Fields of CuLSM's thermo provenance line (empty if it does not match): version, commit,
+    backend (cpu or cuda), precision, step, and threads (CPU) or device and gpu (CUDA)."""
     m = _PROVENANCE.search(line)
-    return m.groupdict() if m else {}
+    if not m:
+        return {}
+    fields = {k: v for k, v in m.groupdict().items() if k != "describe"}
+    describe = m["describe"]
+    if cpu := _CPU.match(describe):
+        return {**fields, "backend": "cpu", "threads": cpu["threads"], "step": cpu["step"] or "two-pass"}
+    if cuda := _CUDA.match(describe):
+        return {**fields, "backend": "cuda", **cuda.groupdict()}
+    return {**fields, "backend": describe}
 
 
 def engine_supports_precision(binary: str) -> bool:

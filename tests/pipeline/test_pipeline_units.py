@@ -187,7 +187,13 @@ def test_adaptor_logs_to_the_rule_log(tmp_path):
 
 def test_engine_provenance_line():
     p = runs.parse_provenance("# culsm 0.1.0 commit 3b0cf273f410 backend cpu threads 1 precision float64")
-    assert p == {"version": "0.1.0", "commit": "3b0cf273f410", "backend": "cpu", "threads": "1", "precision": "float64"}
+    assert p == {"version": "0.1.0", "commit": "3b0cf273f410", "backend": "cpu", "threads": "1", "precision": "float64",
+                 "step": "two-pass"}
+    g = runs.parse_provenance("# culsm 0.1.0 commit 3b0cf273f410 backend cuda device 0 (NVIDIA H100 80GB HBM3) fused "
+                              "precision float64")
+    assert g == {"version": "0.1.0", "commit": "3b0cf273f410", "backend": "cuda", "device": "0",
+                 "gpu": "NVIDIA H100 80GB HBM3", "step": "fused", "precision": "float64"}
+    assert runs.parse_provenance("# culsm 0.1.0 commit x backend cpu threads 4 fused precision float64")["step"] == "fused"
     assert runs.parse_provenance("nonsense") == {}
 
 
