@@ -76,33 +76,23 @@ TEST(DataFile, ErrorsNameFileAndLine) {
 }
 
 TEST(CreateBonds, FindsExactlyTheLatticeNeighbours) {
-  const std::string dir = test::scratch_dir("io_create_bonds");
-  auto lat = test::triangular_lattice(30, 20, 1, 2);
-  const size_t topology = lat.springs.size();
-  lat.springs.clear();
-  test::write_lattice(lat, dir + "/lat.data", 3, 1);
-  System sys = read_data_file(dir + "/lat.data");
-  for (int ti = 1; ti <= 3; ++ti)
-    for (int tj = ti; tj <= 3; ++tj) create_bonds(sys, ti, tj, 1, 0.9, 1.1);
-  EXPECT_EQ(sys.m(), static_cast<int64_t>(topology));
-  // A second pass adds nothing: existing pairs are skipped.
-  create_bonds(sys, 1, 1, 1, 0.9, 1.1);
-  EXPECT_EQ(sys.m(), static_cast<int64_t>(topology));
-}
-
-TEST(CreateBonds, SparseTypesAcrossALongSpecimen) {
-  // The two clamps of a long bar (a few particles each, 2000 spacings apart) span a box of
-  // mostly empty cells: the sparse cell list handles it (a dense grid refused it before).
-  const std::string dir = test::scratch_dir("io_create_bonds_sparse");
-  auto lat = test::triangular_lattice(2000, 4, 1, 2);
-  const size_t topology = lat.springs.size();
-  lat.springs.clear();
-  test::write_lattice(lat, dir + "/lat.data", 3, 1);
-  System sys = read_data_file(dir + "/lat.data");
-  EXPECT_EQ(create_bonds(sys, 2, 3, 1, 0.9, 1.1), 0);
-  for (int ti = 1; ti <= 3; ++ti)
-    for (int tj = ti; tj <= 3; ++tj) create_bonds(sys, ti, tj, 1, 0.9, 1.1);
-  EXPECT_EQ(sys.m(), static_cast<int64_t>(topology));
+  // A compact lattice, and a long bar whose two clamps (a few particles each, 2000 spacings
+  // apart) span a box of mostly empty cells: the sparse cell list handles both.
+  for (const auto& [nx, ny] : {std::pair{30, 20}, std::pair{2000, 4}}) {
+    const std::string dir = test::scratch_dir("io_create_bonds");
+    auto lat = test::triangular_lattice(nx, ny, 1, 2);
+    const size_t topology = lat.springs.size();
+    lat.springs.clear();
+    test::write_lattice(lat, dir + "/lat.data", 3, 1);
+    System sys = read_data_file(dir + "/lat.data");
+    EXPECT_EQ(create_bonds(sys, 2, 3, 1, 0.9, 1.1), 0) << nx;
+    for (int ti = 1; ti <= 3; ++ti)
+      for (int tj = ti; tj <= 3; ++tj) create_bonds(sys, ti, tj, 1, 0.9, 1.1);
+    EXPECT_EQ(sys.m(), static_cast<int64_t>(topology)) << nx;
+    // A second pass adds nothing: existing pairs are skipped.
+    create_bonds(sys, 1, 1, 1, 0.9, 1.1);
+    EXPECT_EQ(sys.m(), static_cast<int64_t>(topology)) << nx;
+  }
 }
 
 TEST(Dump, LammpsTextFormatSortedById) {

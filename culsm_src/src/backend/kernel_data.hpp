@@ -265,9 +265,9 @@ CULSM_HD void initial_body(const KernelData<D>& p, int64_t i) {
   }
 }
 
-// Energy of spring s at the current state.
+// Squared length of spring s at the current positions.
 template <int D>
-CULSM_HD real spring_energy_body(const KernelData<D>& p, int64_t s) {
+CULSM_HD real spring_length2(const KernelData<D>& p, int64_t s) {
   const int32_t i = p.si[s], j = p.sj[s];
   real r2 = 0;
   CULSM_UNROLL
@@ -275,20 +275,19 @@ CULSM_HD real spring_energy_body(const KernelData<D>& p, int64_t s) {
     const real dc = p.x[c][j] - p.x[c][i];
     r2 += dc * dc;
   }
-  return spring_energy(p.k[s], p.r0[s], p.code[s], r2);
+  return r2;
+}
+
+// Energy of spring s at the current state.
+template <int D>
+CULSM_HD real spring_energy_body(const KernelData<D>& p, int64_t s) {
+  return spring_energy(p.k[s], p.r0[s], p.code[s], spring_length2(p, s));
 }
 
 // Whether spring s carries no force at the current positions (broken, or a cut spring beyond RC).
 template <int D>
 CULSM_HD bool broken_body(const KernelData<D>& p, int64_t s) {
-  const int32_t i = p.si[s], j = p.sj[s];
-  real r2 = 0;
-  CULSM_UNROLL
-  for (int c = 0; c < D; ++c) {
-    const real dc = p.x[c][j] - p.x[c][i];
-    r2 += dc * dc;
-  }
-  return !engaged(p.code[s], r2);
+  return !engaged(p.code[s], spring_length2(p, s));
 }
 
 template <int D>
