@@ -46,6 +46,7 @@ add_library(culsm_core STATIC
   src/io/thermo.cpp
   src/io/tokens.cpp
   src/model/create_bonds.cpp
+  src/model/host_memory.cpp
   src/model/stability.cpp
   src/model/topology.cpp
 )

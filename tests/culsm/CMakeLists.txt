@@ -20,6 +20,7 @@ add_executable(culsm_tests
   test_determinism.cpp
   test_ensemble.cpp
   test_io.cpp
+  test_faults.cpp
   test_gpu.cpp
 )
 target_link_libraries(culsm_tests PRIVATE culsm_core GTest::gtest_main)

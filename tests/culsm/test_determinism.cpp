@@ -64,12 +64,9 @@ TEST(Determinism, ResumedRunIsBitwiseIdentical) {
     const std::string name = "/d." + std::to_string(step);
     EXPECT_EQ(test::read_file(resumed + name), test::read_file(full + name)) << "dump at step " << step;
   }
-  // The resumed thermo rows equal the tail of the uninterrupted run's.
-  const std::string all = thermo_rows(full + "/thermo.csv"), tail = thermo_rows(resumed + "/thermo.csv");
-  const std::string tail_rows = tail.substr(tail.find('\n') + 1);  // without the header
-  ASSERT_FALSE(tail_rows.empty());
-  EXPECT_EQ(all.substr(all.size() - tail_rows.size()), tail_rows);
-  EXPECT_EQ(tail_rows.substr(0, 5), "1000,");
+  // The checkpoint carries the thermo rows before it, so the resumed CSV is the uninterrupted
+  // run's, provenance line included (same build, backend and thread count).
+  EXPECT_EQ(test::read_file(resumed + "/thermo.csv"), test::read_file(full + "/thermo.csv"));
 }
 
 TEST(Determinism, SplitRunsEqualOneRun) {

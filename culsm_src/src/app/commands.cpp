@@ -83,14 +83,18 @@ void cmd_read_data(Session& s, const Args& a, const Where& at) {
 
 void cmd_read_restart(Session& s, const Args& a, const Where& at) {
   if (s.have_system) fail(at, "read_restart: a system is already defined");
+  Checkpoint cp;
   try {
-    s.sys = read_restart(a[0]);
+    cp = read_restart(a[0]);
   } catch (const InputError& e) {
     fail(at, e.what());
   }
+  s.sys = std::move(cp.sys);
   s.have_system = true;
   s.from_restart = true;
   s.touch(false);
+  s.carried_thermo = CarriedThermo{std::move(cp.thermo_csv), a[0], s.sys.step};
+  if (s.thermo) s.thermo->continue_from(*s.carried_thermo);
 }
 
 void cmd_dimension(Session& s, const Args& a, const Where& at) {
@@ -219,6 +223,8 @@ void cmd_thermo(Session& s, const Args& a, const Where& at) {
   if (every <= 0) fail(at, "thermo interval must be positive");
   if (s.thermo) s.thermo->finish();
   s.thermo = std::make_unique<ThermoWriter>(every, a.size() > 1 ? a[1] : std::string(), s.options.quiet);
+  // After read_restart the CSV continues the one the checkpoint carries.
+  if (s.carried_thermo) s.thermo->continue_from(*s.carried_thermo);
 }
 
 void cmd_halt(Session& s, const Args& a, const Where& at) {

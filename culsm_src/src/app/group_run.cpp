@@ -151,10 +151,15 @@ void GroupRun::write_restarts() {
     System& sys = sc.s->sys;
     const RestartSpec& r = sc.s->restart;
     if (!sc.active || sys.step == sc.s->last_output_step || !due(sys.step, r.every) || sys.step == 0) continue;
-    // Dumps in flight read only what a fetch leaves alone (ids, types, a 2D scene's z).
-    if (!fetched) fetch_all();
+    // Dumps in flight read only what a fetch leaves alone (ids, types, a 2D scene's z). A
+    // checkpoint is written once every dump before it is on disk: a run resumed from it writes
+    // the outputs of its step and later ones, not earlier ones.
+    if (!fetched) {
+      fetch_all();
+      dumps_.finish();
+    }
     fetched = true;
-    write_restart(sys, dump_path(r.pattern, sys.step));
+    write_restart(sys, sc.s->thermo ? sc.s->thermo->checkpoint() : std::string(), dump_path(r.pattern, sys.step));
   }
 }
 

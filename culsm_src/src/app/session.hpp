@@ -2,6 +2,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,7 @@ struct Session {
   bool backend_current = false;  // the backend holds exactly sys
   std::vector<DumpSpec> dumps;
   std::unique_ptr<ThermoWriter> thermo;
+  std::optional<CarriedThermo> carried_thermo;  // from read_restart, for the next `thermo FILE`
   RestartSpec restart;
   HaltSpec halt;
   int64_t last_output_step = -1;  // step whose outputs were written (no duplicates at run start)

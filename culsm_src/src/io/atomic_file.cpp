@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cstring>
+#include <memory>
 
 #include "io/errors.hpp"
 
@@ -33,9 +34,15 @@ AtomicFile::~AtomicFile() {
   if (!committed_) std::remove(tmp_.c_str());
 }
 
+void AtomicFile::failed(int err) {
+  write_error_ = err;
+  io_fail("write failed", path_, err);
+}
+
 void AtomicFile::drain() {
+  if (write_error_ != 0) io_fail("write failed", path_, write_error_);
   if (buf_.empty()) return;
-  if (std::fwrite(buf_.data(), 1, buf_.size(), fp_) != buf_.size()) io_fail("write failed", path_, errno);
+  if (std::fwrite(buf_.data(), 1, buf_.size(), fp_) != buf_.size()) failed(errno);
   buf_.clear();
 }
 
@@ -65,12 +72,44 @@ AtomicFile& AtomicFile::operator<<(int64_t v) {
 
 void AtomicFile::write_bytes(const void* data, size_t bytes) {
   drain();
-  if (bytes > 0 && std::fwrite(data, 1, bytes, fp_) != bytes) io_fail("write failed", path_, errno);
+  if (bytes > 0 && std::fwrite(data, 1, bytes, fp_) != bytes) failed(errno);
 }
 
 void AtomicFile::flush() {
   drain();
-  if (std::fflush(fp_) != 0) io_fail("write failed", path_, errno);
+  if (std::fflush(fp_) != 0) failed(errno);
+}
+
+std::string AtomicFile::contents() {
+  flush();
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> in(std::fopen(tmp_.c_str(), "rb"), &std::fclose);
+  if (!in) io_fail("cannot reopen temporary file", path_, errno);
+  std::string bytes;
+  char chunk[1 << 16];
+  size_t got = 0;
+  while ((got = std::fread(chunk, 1, sizeof chunk, in.get())) > 0) bytes.append(chunk, got);
+  if (std::ferror(in.get())) io_fail("cannot read temporary file", path_, errno);
+  return bytes;
+}
+
+void AtomicFile::publish() {
+  const std::string bytes = contents();
+  const std::string copy = tmp_ + ".pub";
+  std::FILE* out = std::fopen(copy.c_str(), "wb");
+  if (!out) io_fail("cannot create", path_, errno);
+  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), out) == bytes.size();
+  int err = errno;
+  const bool closed = std::fclose(out) == 0;
+  if (written && !closed) err = errno;
+  if (!written || !closed) {
+    std::remove(copy.c_str());
+    io_fail("write failed", path_, err);
+  }
+  if (std::rename(copy.c_str(), path_.c_str()) != 0) {
+    err = errno;
+    std::remove(copy.c_str());
+    io_fail("cannot rename to final name", path_, err);
+  }
 }
 
 void AtomicFile::commit() {

@@ -29,16 +29,26 @@ class AtomicFile {
   void write_bytes(const void* data, size_t bytes);
   // Writes buffered text through (for files read while they grow, e.g. thermo).
   void flush();
+  // The bytes written so far (read back from the temporary file).
+  std::string contents();
+  // Makes the bytes written so far appear under the final path (a copy, renamed into place, so
+  // the final path never holds a partial line) while writing goes on: for files that grow over
+  // a run and must survive its being killed (thermo at each checkpoint).
+  void publish();
   // Flushes, closes and renames to the final path; throws IoError on any failure.
   void commit();
   const std::string& path() const { return path_; }
 
  private:
   void drain();
+  // A write failed: the temporary's end is unknown, so nothing more is written, published or
+  // committed (each throws the first error again).
+  [[noreturn]] void failed(int err);
   std::string path_, tmp_;
   std::FILE* fp_ = nullptr;
   std::string buf_;
   bool committed_ = false;
+  int write_error_ = 0;
 };
 
 // The shortest round-trip decimal form of v.

@@ -9,6 +9,7 @@
 #include "io/atomic_file.hpp"
 #include "io/errors.hpp"
 #include "io/tokens.hpp"
+#include "model/host_memory.hpp"
 
 namespace culsm {
 namespace {
@@ -108,6 +109,9 @@ System read_data_file(const std::string& path) {
   if (h.nbonds < 0 || h.nbond_types < 0) fail(header_end, "negative bond counts");
   if (h.nbonds > 0 && h.nbond_types <= 0) fail(header_end, "bonds given but 'bond types' is missing");
   if (h.natoms > INT32_MAX || h.nbonds > INT32_MAX) fail(header_end, "more than 2^31 atoms or bonds");
+  // Refused here, before any per-atom array exists, rather than in a bad_alloc halfway through.
+  require_host_memory(scene_host_bytes(h.natoms, h.nbonds), path + ": a scene of " + std::to_string(h.natoms) +
+                                                                " atoms and " + std::to_string(h.nbonds) + " bonds");
 
   System sys;
   sys.box = h.box;
