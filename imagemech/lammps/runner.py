@@ -96,7 +96,9 @@ def run_mpi(input_text: str, workdir: Path | str, nranks: int, *, name: str = "i
     log_path = workdir / log_name
     env = mpi_environment()
     env["OMP_NUM_THREADS"] = str(omp_threads)
-    cmd = [str(mpiexec()), "-n", str(nranks), str(lmp_executable()), "-in", input_path.name,
+    # Hydra's fork launcher: inside a Slurm job hydra would otherwise start its proxies with srun,
+    # which hangs in a job step (tests/slurm); ranks of one run share one node anyway.
+    cmd = [str(mpiexec()), "-launcher", "fork", "-n", str(nranks), str(lmp_executable()), "-in", input_path.name,
            "-log", log_path.name, "-screen", "none", "-nocite"]
     t0 = time.perf_counter()
     try:
