@@ -3,6 +3,7 @@
 // (bench/gpu_check.sh); the CPU one in CI.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 
@@ -80,7 +81,10 @@ void expect_ensemble_matches_solo(BackendChoice backend, const std::string& name
     ASSERT_EQ(solo.size(), packed.size()) << dir;
     for (const auto& [file, bytes] : solo) {
       ASSERT_TRUE(packed.count(file)) << dir << "/" << file;
-      EXPECT_TRUE(bytes == packed.at(file)) << "scene " << k << ": " << file << " differs";
+      const std::string& other = packed.at(file);
+      const auto diff = std::mismatch(bytes.begin(), bytes.end(), other.begin(), other.end());
+      EXPECT_TRUE(bytes == other) << "scene " << k << ": " << file << " differs from byte "
+                                  << (diff.first - bytes.begin()) << " of " << bytes.size();
     }
   }
   // The halting scene did halt, and its second run went on from there.

@@ -16,22 +16,30 @@ struct Box {
   std::array<real, 3> hi{0, 0, 0};
 };
 
+// Per-type tables are written to checkpoints byte for byte (io/restart.cpp), so they have no
+// implicit padding: `reserved` fills the holes with zeros, and a checkpoint's bytes depend only
+// on the state (uninitialised padding made two equal runs write different files).
+
 // Per particle type: mass and the optional prescribed motion of `fix TYPE VX VY VZ`.
 struct ParticleType {
   real mass = 0;
   bool mass_set = false;
   std::array<bool, 3> fixed{false, false, false};
+  std::array<uint8_t, 4> reserved{};
   std::array<real, 3> v_fixed{0, 0, 0};
   bool is_fixed() const { return fixed[0] || fixed[1] || fixed[2]; }
 };
+static_assert(sizeof(ParticleType) == 8 + 1 + 3 + 4 + 24, "ParticleType must have no padding");
 
 // Per spring type, as given by a `bond` command.
 struct SpringType {
   bool defined = false;
+  std::array<uint8_t, 3> reserved{};
   SpringStyle style = SpringStyle::leb;
   real k = 0, r0 = 0, rc = 0;  // leb, cut
   real eps_c = 0;              // lecs (R0 is each spring's initial length)
 };
+static_assert(sizeof(SpringType) == 1 + 3 + 4 + 32, "SpringType must have no padding");
 
 struct System {
   int dim = 2;
