@@ -10,7 +10,7 @@ CORES  ?= 2
 CONFIG ?= config/config.yaml
 CMAKE_FLAGS ?=
 
-.PHONY: all setup engine engine-asan engine-tsan run paper sweep workflow-lint test test-engine test-python test-corpus fuzz bench clean
+.PHONY: all setup engine engine-asan engine-tsan run paper sweep studies workflow-lint test test-engine test-slurm test-python test-corpus fuzz bench clean
 
 all: engine
 
@@ -47,6 +47,9 @@ paper: setup
 sweep: setup
 	$(BIN)/snakemake --cores $(CORES) --configfile config/sweep.yaml
 
+studies: setup
+	$(BIN)/snakemake studies --cores $(CORES) --configfile config/studies.yaml
+
 workflow-lint: setup
 	$(BIN)/snakemake --lint
 
@@ -63,6 +66,10 @@ test-corpus:
 
 test-python:
 	CULSM_BIN=build/bin/culsm $(BIN)/pytest -q tests
+
+# The Slurm profile against a real one-node Slurm on localhost (root; installs slurm and munge).
+test-slurm: setup engine
+	bash tests/slurm/run.sh
 
 # Coverage-guided fuzzing of the parsers (clang + libFuzzer), FUZZ_SECONDS per target.
 FUZZ_SECONDS ?= 30

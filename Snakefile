@@ -29,6 +29,7 @@ include: "workflow/rules/fields.smk"
 include: "workflow/rules/compare.smk"
 include: "workflow/rules/bench.smk"
 include: "workflow/rules/sweep.smk"
+include: "workflow/rules/studies.smk"
 include: "workflow/rules/report.smk"
 
 

@@ -152,6 +152,15 @@ properties:
         minimum: 1
         description: Steps of a timing run (null = the scene's own number of steps).
         default: null
+  studies:
+    type: object
+    description: >
+      The measured studies of issue 7 (run time against error, stability, hard cases, Fig. 7;
+      config/studies.yaml, docs/studies.md), run by the target `studies`. Its keys are checked
+      and its defaults filled against studies.schema.yaml by workflow/rules/studies.smk (also
+      before any job runs; a $ref would not fill defaults, and Snakemake does not resolve one
+      from a workflow's source cache).
+    default: {}
   report:
     type: object
     description: The self-contained HTML report (RESULTS/report/report.html).
