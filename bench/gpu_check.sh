@@ -4,6 +4,8 @@
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
 #   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused" CADENCE=0 narrow the sweep.
+#   BASE=DIR also builds the source tree DIR (e.g. an earlier commit's `git archive`) and adds the
+#   variant `base`: its fused step, so a change is timed against its baseline in the same call.
 set -uo pipefail
 OUT=${OUT:-/tmp/gpu-check}
 mkdir -p "$OUT"
@@ -20,6 +22,12 @@ gtest_src=/usr/src/googletest
 cmake -S . -B build-gpu -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
   >"$OUT/build.log" 2>&1 && cmake --build build-gpu -j"$(nproc)" >>"$OUT/build.log" 2>&1 \
   || { tail -40 "$OUT/build.log"; exit 1; }
+
+if [ -n "${BASE:-}" ]; then
+  cmake -S "$BASE" -B "$BASE/build-gpu" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DBUILD_TESTING=OFF \
+    >"$OUT/build-base.log" 2>&1 && cmake --build "$BASE/build-gpu" -j"$(nproc)" --target culsm >>"$OUT/build-base.log" 2>&1 \
+    || { tail -40 "$OUT/build-base.log"; exit 1; }
+fi
 
 echo "== engine tests (GPU tests included)"
 build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|tests ran"
@@ -68,6 +76,7 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
       two-pass|fused) line=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
+      base) line=$("$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
       paper) line=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1 | tail -1) ;;
       cpu) line=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
       *) echo "unknown variant $backend"; exit 2 ;;
@@ -75,6 +84,17 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
     printf "%-9s %-6s %s\n" "$n" "$backend" "$line" | tee -a "$OUT/throughput.txt"
   done
 done
+
+# Where the fused step's time goes at 4M particles: one launch of the step kernel under Nsight
+# Compute (memory throughput against peak, occupancy, what the warps wait for). PROFILE=0 skips.
+if [ "${PROFILE:-1}" = 1 ] && command -v ncu >/dev/null && [ -f "$scenes/in.4000000.setup" ]; then
+  echo "== ncu: one fused step at 4M particles"
+  { cat "$scenes/in.4000000.setup"; printf "run 0.1 30\n"; } >"$scenes/in.profile"
+  ncu --kernel-name regex:fused_kernel --launch-skip 10 --launch-count 1 --section SpeedOfLight \
+    --section Occupancy --section LaunchStats --section MemoryWorkloadAnalysis --section WarpStateStats \
+    build-gpu/bin/culsm --backend cuda --step fused --quiet "$scenes/in.profile" >"$OUT/ncu.txt" 2>&1
+  grep -E "Memory Throughput|DRAM Throughput|Duration|Achieved Occupancy|Theoretical Occupancy|Registers Per|L1/TEX Hit|L2 Hit|Stall|Warp Cycles Per Issued" "$OUT/ncu.txt" | head -30
+fi
 
 [ "${CADENCE:-1}" = 0 ] && exit 0
 echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"

@@ -18,6 +18,7 @@ add_executable(culsm_tests
   test_lattice.cpp
   test_breaking.cpp
   test_determinism.cpp
+  test_slot_model.cpp
   test_ensemble.cpp
   test_io.cpp
   test_faults.cpp

@@ -166,7 +166,6 @@ class CpuBackend final : public Backend {
     p.damping = params_.damping;
     p.runaway_v2 = model_.runaway_v2;
     if (fused_) {
-      p.nbr = slots_.nbr.data();
       p.word = slots_.word.data();
       p.type_k = slots_.type_k.data();
       p.type_r0 = slots_.type_r0.data();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numeric>
 
 namespace culsm {
@@ -70,7 +71,7 @@ void slice_types(const std::vector<std::array<real, 3>>& reaction, const std::ve
 bool build_slot_model(const FlatModel& model, SlotModel& out) {
   int32_t ntypes = 0;
   for (const int32_t t : model.stype) ntypes = std::max(ntypes, t);
-  if (ntypes + 1 >= kSlotBroken) return false;
+  if (ntypes > kSlotTypeMask) return false;
   std::vector<real> k(ntypes + 1, 0), r0(ntypes + 1, 0), code(ntypes + 1, 0);
   std::vector<bool> seen(ntypes + 1, false);
   for (int64_t s = 0; s < model.m; ++s) {
@@ -87,20 +88,18 @@ bool build_slot_model(const FlatModel& model, SlotModel& out) {
       code[t] = live;
     }
   }
+  for (int64_t s = 0; s < model.m; ++s)
+    if (std::abs(int64_t{model.sj[s]} - model.si[s]) > kSlotMaxOffset) return false;
   const int64_t n = model.n, width = model.adj.width;
-  out.nbr.assign(static_cast<size_t>(width * n), 0);
-  out.word.assign(static_cast<size_t>(width * n), 0);
+  out.word.assign(static_cast<size_t>(width * n), slot_word(0, 0, false));
   out.first_slot.assign(static_cast<size_t>(model.m), 0);
   for (int64_t slot = 0; slot < width; ++slot)
     for (int64_t i = 0; i < n; ++i) {
       const int64_t at = slot * n + i;
       const int32_t e = model.adj.entry[at], s = e >> 1;
-      if (s == model.m) {  // padding
-        out.nbr[at] = static_cast<int32_t>(i);
-        continue;
-      }
-      out.nbr[at] = (e & 1) ? model.si[s] : model.sj[s];
-      out.word[at] = model.stype[s] | (model.code[s] == 0 ? kSlotBroken : 0);
+      if (s == model.m) continue;  // padding
+      const int32_t j = (e & 1) ? model.si[s] : model.sj[s];
+      out.word[at] = slot_word(j - i, model.stype[s], model.code[s] == 0);
       if ((e & 1) == 0) out.first_slot[s] = static_cast<int32_t>(at);
     }
   out.type_k = std::move(k);

@@ -20,8 +20,9 @@
 // bitwise opposite forces because x_j - x_i = -(x_i - x_j) exactly) and writes the drifted
 // position into a second buffer, since its neighbours still read the current one. It gives the
 // same bits as the two-pass step and moves
-//   n (8 D x read + 8 D x' write + 16 D v + 4 type) + n W (4 neighbour + 4 spring word)
-// (plus neighbour positions, mostly cache hits): ~116 B per particle-step in 2D against ~330.
+//   n (8 D x read + 8 D x' write + 16 D v + 4 type) + n W 4 (slot word: neighbour, type, flag)
+// (plus neighbour positions, mostly cache hits): 92 B per particle-step in 2D with W = 6, against
+// ~330.
 // The CUDA backend runs it by default where every spring of a type shares K, R0 and RC
 // (SlotModel); `--step` chooses.
 #pragma once
@@ -36,8 +37,22 @@
 
 namespace culsm {
 
-// Spring word of a slot (SlotModel): the spring type in the low bits, this flag once broken.
-constexpr int32_t kSlotBroken = int32_t(1) << 30;
+// Slot word (SlotModel), one int32 per adjacency slot of the fused step: the spring type in bits
+// 0-6, the broken flag in bit 7, and the neighbour as the signed index offset j - i in bits 8-31,
+// so a slot costs 4 bytes of the step's traffic instead of 8 for a separate neighbour index.
+constexpr int kSlotTypeBits = 7;
+constexpr int32_t kSlotTypeMask = (int32_t(1) << kSlotTypeBits) - 1;
+constexpr int32_t kSlotBroken = int32_t(1) << kSlotTypeBits;
+constexpr int kSlotOffsetShift = kSlotTypeBits + 1;
+constexpr int64_t kSlotMaxOffset = (int64_t(1) << (31 - kSlotOffsetShift)) - 1;
+
+// Shifted through uint32 because left-shifting a negative int is undefined before C++20.
+CULSM_HD int32_t slot_word(int64_t offset, int32_t spring_type, bool broken) {
+  return static_cast<int32_t>(static_cast<uint32_t>(offset) << kSlotOffsetShift) | spring_type |
+         (broken ? kSlotBroken : 0);
+}
+// The neighbour of particle i in the slot (arithmetic right shift keeps the offset's sign).
+CULSM_HD int64_t slot_neighbour(int64_t i, int32_t word) { return i + (word >> kSlotOffsetShift); }
 
 template <int D>
 struct KernelData {
@@ -61,9 +76,8 @@ struct KernelData {
   real* code = nullptr;     // cutoff code (spring_law.hpp)
   real* fs[D] = {};         // spring force on its first end
   const int32_t* entry = nullptr;  // adjacency, slot-major (model/topology.hpp)
-  // Fused step only (SlotModel): per slot the neighbour and the spring word, per spring type
-  // K, R0 and cutoff code, and the buffer the drifted positions go to.
-  const int32_t* nbr = nullptr;
+  // Fused step only (SlotModel): per slot its word (slot_word), per spring type K, R0 and cutoff
+  // code, and the buffer the drifted positions go to.
   int32_t* word = nullptr;
   const real* type_k = nullptr;
   const real* type_r0 = nullptr;
@@ -152,7 +166,7 @@ CULSM_HD void particle_body(const KernelData<D>& p, int64_t i) {
 // Fused step: particle i evaluates its springs (force and breaking rule) from the current
 // positions p.x, in the same slot order as gather_spring_force, so the sums are the same bits.
 // With the width known (W > 0) every load is issued before any arithmetic or store: first the
-// slots' neighbours and words, then the neighbours' positions, and the broken flags are stored
+// slots' words, then the neighbours' positions, and the broken flags are stored
 // last. A loop that loads, computes and (rarely) stores slot by slot would have to wait for
 // each slot's loads in turn, since a store to p.word may alias the next slot's loads: on a GPU
 // that chain of dependent memory latencies, not bandwidth, bounds the step.
@@ -164,22 +178,20 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) 
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) xi[c] = p.x[c][i];
   if constexpr (W > 0) {
-    int32_t j[W], w[W];
+    int32_t w[W];
     CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) {
-      j[slot] = p.nbr[slot * p.n + i];
-      w[slot] = p.word[slot * p.n + i];
-    }
+    for (int slot = 0; slot < W; ++slot) w[slot] = p.word[slot * p.n + i];
     real d[W][D];
     CULSM_UNROLL
     for (int slot = 0; slot < W; ++slot) {
+      const int64_t j = slot_neighbour(i, w[slot]);
       CULSM_UNROLL
-      for (int c = 0; c < D; ++c) d[slot][c] = p.x[c][j[slot]] - xi[c];
+      for (int c = 0; c < D; ++c) d[slot][c] = p.x[c][j] - xi[c];
     }
     uint32_t breaks = 0;
     CULSM_UNROLL
     for (int slot = 0; slot < W; ++slot) {
-      const int32_t t = w[slot] & (kSlotBroken - 1);
+      const int32_t t = w[slot] & kSlotTypeMask;
       const real code = (w[slot] & kSlotBroken) ? real(0) : p.type_code[t];
       real r2 = 0;
       CULSM_UNROLL
@@ -197,9 +209,9 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) 
   } else {
     for (int slot = 0; slot < p.width; ++slot) {
       const int64_t at = slot * p.n + i;
-      const int32_t j = p.nbr[at];
       const int32_t w = p.word[at];
-      const int32_t t = w & (kSlotBroken - 1);
+      const int64_t j = slot_neighbour(i, w);
+      const int32_t t = w & kSlotTypeMask;
       const real code = (w & kSlotBroken) ? real(0) : p.type_code[t];
       real d[D];
       real r2 = 0;

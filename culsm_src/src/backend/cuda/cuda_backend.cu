@@ -269,14 +269,13 @@ class CudaBackend final : public Backend {
     entry_.upload(model_.adj.entry, stream_);
     fixed_particles_.upload(model_.fixed_particles, stream_);
     if (fused_) {
-      nbr_.upload(slots_.nbr, stream_);
       word_.upload(slots_.word, stream_);
       type_k_.upload(slots_.type_k, stream_);
       type_r0_.upload(slots_.type_r0, stream_);
       type_code_.upload(slots_.type_code, stream_);
       first_slot_.upload(slots_.first_slot, stream_);
     } else {
-      for (auto* b : {&nbr_, &word_, &first_slot_}) b->resize(0);
+      for (auto* b : {&word_, &first_slot_}) b->resize(0);
     }
     reaction_.resize(3 * std::max<size_t>(1, model_.fixed_particles.size()));
     anchor_dev_.upload(model_.anchor, stream_);
@@ -455,7 +454,6 @@ class CudaBackend final : public Backend {
     p.damping = params_.damping;
     p.runaway_v2 = model_.runaway_v2;
     if (fused_) {
-      p.nbr = nbr_.get();
       p.word = word_.get();
       p.type_k = type_k_.get();
       p.type_r0 = type_r0_.get();
@@ -566,9 +564,9 @@ class CudaBackend final : public Backend {
                                 + sizeof(int32_t)           // type
                                 + W * sizeof(int32_t)       // adjacency entries (observe, stress)
                                 + 6 * sizeof(real)          // stress output
-                                + (fused_ ? D * sizeof(real) + 2 * W * sizeof(int32_t) : 0);  // x', slots
-    const size_t per_spring = 2 * sizeof(int32_t) + 3 * sizeof(real)  // ends, K, R0, code
-                              + (fused_ ? 0 : D * sizeof(real));        // stored spring force
+                                + (fused_ ? D * sizeof(real) + W * sizeof(int32_t) : 0);  // x', slot words
+    const size_t per_spring = 2 * sizeof(int32_t) + 3 * sizeof(real)                // ends, K, R0, code
+                              + (fused_ ? sizeof(int32_t) : D * sizeof(real));  // first slot | spring force
     const size_t reductions = ((2 * m + n) / kReduceBlock + 2) * (sizeof(real) + sizeof(BlockRange));
     needed_bytes_ = n * per_particle + m * per_spring + reductions;
     CULSM_CUDA_CHECK(cudaMemGetInfo(&free_bytes_, &total_bytes_));
@@ -596,7 +594,7 @@ class CudaBackend final : public Backend {
   std::array<DeviceBuffer<real>, 3> x_, v_, f_, fs_, xn_;
   bool fused_ = false;
   SlotModel slots_;
-  DeviceBuffer<int32_t> nbr_, word_, first_slot_;
+  DeviceBuffer<int32_t> word_, first_slot_;
   DeviceBuffer<real> type_k_, type_r0_, type_code_;
   DeviceBuffer<int32_t> type_, fixed_mask_, si_, sj_, entry_, fixed_particles_;
   DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, reaction_, stress_, partial_;
