@@ -17,17 +17,18 @@ cd "$root"
   git rev-parse --short=12 HEAD 2>/dev/null || true
 } | tee "$OUT/machine.txt"
 
+# The baseline builds in the background while the tests run (its binary is needed from the sweep on).
+if [ -n "${BASE:-}" ]; then
+  { cmake -S "$BASE" -B "$BASE/build-gpu" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DBUILD_TESTING=OFF \
+      && cmake --build "$BASE/build-gpu" -j"$(nproc)" --target culsm; } >"$OUT/build-base.log" 2>&1 &
+  base_build=$!
+fi
+
 gtest_src=/usr/src/googletest
 [ -f .gtest/CMakeLists.txt ] && gtest_src=$PWD/.gtest
 cmake -S . -B build-gpu -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
   >"$OUT/build.log" 2>&1 && cmake --build build-gpu -j"$(nproc)" >>"$OUT/build.log" 2>&1 \
   || { tail -40 "$OUT/build.log"; exit 1; }
-
-if [ -n "${BASE:-}" ]; then
-  cmake -S "$BASE" -B "$BASE/build-gpu" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DBUILD_TESTING=OFF \
-    >"$OUT/build-base.log" 2>&1 && cmake --build "$BASE/build-gpu" -j"$(nproc)" --target culsm >>"$OUT/build-base.log" 2>&1 \
-    || { tail -40 "$OUT/build-base.log"; exit 1; }
-fi
 
 echo "== engine tests (GPU tests included)"
 build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|tests ran"
@@ -35,6 +36,9 @@ echo "== malformed corpus on the CUDA build (auto backend = cuda)"
 CULSM_BIN=build-gpu/bin/culsm python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee "$OUT/corpus.log"
 
 [ "${1:-}" = --tests-only ] && exit 0
+if [ -n "${BASE:-}" ]; then
+  wait "$base_build" || { tail -40 "$OUT/build-base.log"; exit 1; }
+fi
 
 echo "== device-to-device copy bandwidth (bytes read + written)"
 python3 - <<'PY' 2>&1 | tee "$OUT/copy.txt"
