@@ -4,6 +4,8 @@
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
 #   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused" CADENCE=0 narrow the sweep.
+#   TESTS=0 skips the tests (a benchmark-only call). $OUT holds at most 8 files (the device tool's limit).
+#   MIXED_ERROR="47000:20000" sizes:steps of the mixed-precision error check.
 #   BASE=DIR also builds the source tree DIR (e.g. an earlier commit's `git archive`) and adds the
 #   variant `base`: its fused step, so a change is timed against its baseline in the same call.
 set -uo pipefail
@@ -20,28 +22,30 @@ cd "$root"
 # The baseline builds in the background while the tests run (its binary is needed from the sweep on).
 if [ -n "${BASE:-}" ]; then
   { cmake -S "$BASE" -B "$BASE/build-gpu" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DBUILD_TESTING=OFF \
-      && cmake --build "$BASE/build-gpu" -j"$(nproc)" --target culsm; } >"$OUT/build-base.log" 2>&1 &
+      && cmake --build "$BASE/build-gpu" -j"$(nproc)" --target culsm; } >/tmp/gpu-check-build-base.log 2>&1 &
   base_build=$!
 fi
 
 gtest_src=/usr/src/googletest
 [ -f .gtest/CMakeLists.txt ] && gtest_src=$PWD/.gtest
 cmake -S . -B build-gpu -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
-  >"$OUT/build.log" 2>&1 && cmake --build build-gpu -j"$(nproc)" >>"$OUT/build.log" 2>&1 \
-  || { tail -40 "$OUT/build.log"; exit 1; }
+  >/tmp/gpu-check-build.log 2>&1 && cmake --build build-gpu -j"$(nproc)" >>/tmp/gpu-check-build.log 2>&1 \
+  || { tail -40 /tmp/gpu-check-build.log; exit 1; }
 
-echo "== engine tests (GPU tests included)"
-build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|tests ran"
-echo "== malformed corpus on the CUDA build (auto backend = cuda)"
-CULSM_BIN=build-gpu/bin/culsm python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee "$OUT/corpus.log"
+if [ "${TESTS:-1}" = 1 ]; then
+  echo "== engine tests (GPU tests included)"
+  build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|mixed vs|tests ran"
+  echo "== malformed corpus on the CUDA build (auto backend = cuda)"
+  CULSM_BIN=build-gpu/bin/culsm python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee -a "$OUT/gtest.log"
+fi
 
 [ "${1:-}" = --tests-only ] && exit 0
 if [ -n "${BASE:-}" ]; then
-  wait "$base_build" || { tail -40 "$OUT/build-base.log"; exit 1; }
+  wait "$base_build" || { tail -40 /tmp/gpu-check-build-base.log; exit 1; }
 fi
 
 echo "== device-to-device copy bandwidth (bytes read + written)"
-python3 - <<'PY' 2>&1 | tee "$OUT/copy.txt"
+python3 - <<'PY' 2>&1 | tee "$OUT/throughput.txt"
 import torch
 n = 1 << 28  # 2 GiB of float64
 a = torch.empty(n, dtype=torch.float64, device="cuda").uniform_()
@@ -68,7 +72,6 @@ prepare() {
 echo "== throughput: particle-steps/s (notched three-phase lattice, bench/throughput_lattice.py; pulled clamp; no output)"
 scenes=/tmp/culsm-scenes
 mkdir -p "$scenes"
-: >"$OUT/throughput.txt"
 for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:500}; do
   n=${spec%%:*}
   steps=${spec##*:}
@@ -76,10 +79,11 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
   data=$scenes/lat$n.data
   { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$steps"; } >"$scenes/in.$n"
   { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$((steps / 10))"; } >"$scenes/in.$n.cpu"
-  for backend in ${VARIANTS:-two-pass fused paper cpu}; do
+  for backend in ${VARIANTS:-two-pass fused mixed paper cpu}; do
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
       two-pass|fused) line=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
+      mixed) line=$(build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
       base) line=$("$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
       paper) line=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1 | tail -1) ;;
       cpu) line=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
@@ -87,6 +91,48 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
     esac
     printf "%-9s %-6s %s\n" "$n" "$backend" "$line" | tee -a "$OUT/throughput.txt"
   done
+done
+
+if [ "${ENSEMBLE:-256}" != 0 ]; then
+  nens=${ENSEMBLE:-256}
+  echo "== ensemble: $nens scenes of 12k particles (clamp speeds 1e-4 .. 2e-4), one process, thermo every 1000"
+  ens=$scenes/ensemble
+  mkdir -p "$ens"
+  prepare 12000
+  : >"$ens/list"
+  for k in $(seq 0 $((nens - 1))); do
+    v=$(awk "BEGIN{print 1e-4 * (1 + $k / $nens)}")
+    printf "read_restart %s\nfix 3 %s 0 0\nthermo 1000 %s/thermo.%d.csv\nrun 0.1 10\nrun 0.1 5000\n" \
+      "$scenes/lat12000.restart" "$v" "$ens" "$k" >"$ens/in.$k"
+    echo "$ens/in.$k" >>"$ens/list"
+  done
+  start=$EPOCHREALTIME
+  build-gpu/bin/culsm --ensemble "$ens/list" 2>"$ens/stderr" | grep "Loop time" | tail -1 | tee "$OUT/end_to_end.txt"
+  echo "ensemble wall: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$ens"/thermo.*.csv | wc -l) thermo files" | tee -a "$OUT/end_to_end.txt"
+  echo "one scene alone: $(build-gpu/bin/culsm "$ens/in.0" | grep 'Loop time' | tail -1)" | tee -a "$OUT/end_to_end.txt"
+fi
+
+# Mixed precision's error where it is timed: energies against float64 on the same specimen before
+# it breaks (thermo every 500 steps, so every batch re-references), the issue's bound 1e-6.
+echo "== mixed precision against float64: max relative pe, ke over the run (pre-fracture)"
+for spec in ${MIXED_ERROR:-47000:20000 4000000:5000}; do
+  n=${spec%%:*}
+  steps=${spec##*:}
+  [ -f "$scenes/in.$n.setup" ] || continue
+  for pr in float64 mixed; do
+    { cat "$scenes/in.$n.setup"; printf "thermo 500 %s/err.%s.csv\nrun 0.1 %d\n" "$scenes" "$pr" "$steps"; } >"$scenes/in.err"
+    build-gpu/bin/culsm --backend cuda --precision "$pr" --quiet "$scenes/in.err"
+  done
+  python3 - "$scenes/err.float64.csv" "$scenes/err.mixed.csv" "$n" "$steps" <<'PY' | tee -a "$OUT/mixed_error.txt"
+import csv, sys
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
+a, b = rows(sys.argv[1]), rows(sys.argv[2])
+rel = lambda k: max(abs(float(y[k]) - float(x[k])) / max(abs(float(x[k])), 1e-300) for x, y in zip(a[1:], b[1:]))
+print(f"{sys.argv[3]} particles, {sys.argv[4]} steps: pe {rel('pe'):.2e}, ke {rel('ke'):.2e}, "
+      f"broken {a[-1]['broken']} (float64) {b[-1]['broken']} (mixed)")
+PY
 done
 
 # Where the fused step's time goes at 4M particles: one launch of the step kernel under Nsight
@@ -110,23 +156,5 @@ for step in two-pass fused; do
   rm -f "$scenes"/d.*
   start=$EPOCHREALTIME
   build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence"
-  echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/cadence.txt"
+  echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/end_to_end.txt"
 done
-
-[ "${ENSEMBLE:-256}" = 0 ] && exit 0
-nens=${ENSEMBLE:-256}
-echo "== ensemble: $nens scenes of 12k particles (clamp speeds 1e-4 .. 2e-4), one process, thermo every 1000"
-ens=$scenes/ensemble
-mkdir -p "$ens"
-prepare 12000
-: >"$ens/list"
-for k in $(seq 0 $((nens - 1))); do
-  v=$(awk "BEGIN{print 1e-4 * (1 + $k / $nens)}")
-  printf "read_restart %s\nfix 3 %s 0 0\nthermo 1000 %s/thermo.%d.csv\nrun 0.1 10\nrun 0.1 5000\n" \
-    "$scenes/lat12000.restart" "$v" "$ens" "$k" >"$ens/in.$k"
-  echo "$ens/in.$k" >>"$ens/list"
-done
-start=$EPOCHREALTIME
-build-gpu/bin/culsm --ensemble "$ens/list" | grep "Loop time" | tail -1 | tee "$OUT/ensemble.txt"
-echo "ensemble wall: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$ens"/thermo.*.csv | wc -l) thermo files" | tee -a "$OUT/ensemble.txt"
-echo "one scene alone: $(build-gpu/bin/culsm "$ens/in.0" | grep 'Loop time' | tail -1)" | tee -a "$OUT/ensemble.txt"

@@ -45,7 +45,8 @@ class CulsmInputError(CulsmError):
 
 
 class CulsmInstabilityError(CulsmError):
-    """Exit code 3: non-finite state (step and particle id in the message)."""
+    """Exit code 3: DT above the sharp stability limit (refused before the first step), or a
+    blow-up during the run (non-finite or runaway state; step and particle id in the message)."""
 
 
 class CulsmIOError(CulsmError):

@@ -10,7 +10,8 @@ Modules (each small, typed and tested in ``tests/studies``):
 ``timing``      medians of interleaved repeats
 ``accuracy``    dt x precision x backend x threads x output-cadence sweeps against a converged
                 reference run; Pareto fronts and recommended settings
-``stability``   the measured blow-up dt against 2/omega_max and the engine's warning; long NVE runs
+``stability``   the measured blow-up dt against 2/omega_max and the engine's check (Gershgorin
+                warning, Lanczos refusal); long NVE runs
 ``hardcases``   stiffness contrast, light particles, mass breaking, a through crack, flying
                 fragments: CuLSM against LAMMPS, or a clean instability stop; never non-finite output
 ``fig7``        wall time against particle number for the paper's seven composites (paper Fig. 7)

@@ -26,7 +26,9 @@ For one reference scene (a :class:`~imagemech.scene.Scene` and its ``analysis`` 
   the others are only compared with it byte for byte (determinism).
 
 A combination this build cannot run is a row with status ``unsupported`` or ``no GPU here`` and
-no numbers; a run the engine stops is ``unstable`` (exit 3) with no numbers.
+no numbers; a run the engine stops is ``unstable`` (exit 3) with no numbers, and one it refuses
+before the first step (DT above its sharp stability limit, exit 3) is ``refused by the engine``,
+also with no numbers.
 """
 
 from __future__ import annotations

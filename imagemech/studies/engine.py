@@ -27,14 +27,21 @@ from imagemech.pipeline.runs import parse_provenance
 from imagemech.scene import Scene, to_culsm_script
 
 OK = "ok"
-UNSTABLE = "unstable"          # exit code 3, the engine's instability stop
+UNSTABLE = "unstable"          # exit code 3, the engine's instability stop during the run
+REFUSED = "refused by the engine"  # exit code 3 before the first step: DT above the sharp limit
 UNSUPPORTED = "unsupported"    # this build does not accept the precision
 NO_GPU = "no GPU here"         # cuda requested, no CUDA device (or no CUDA backend compiled)
 FAILED = "failed"              # any other non-zero exit
 PRECISIONS = ("float64", "mixed")
 BACKENDS = ("cpu", "cuda")
 
-_ESTIMATE = re.compile(r"exceeds the stability estimate 2/omega_max = (\S+)")
+# the Gershgorin bound, from the DT warning or from a refusal
+_ESTIMATE = re.compile(r"(?:stability estimate|Gershgorin bound) 2/omega_max = ([^\s;,)]+)")
+# a refusal: "DT x exceeds the stability limit of velocity Verlet, 2/omega_max = y (Lanczos, ..." or
+# "DT x is within the uncertainty of ..., 2/omega_max in [a, b] (Lanczos, ..."
+_REFUSAL = "refused before the first step"
+_SHARP = re.compile(r"stability limit of velocity Verlet, 2/omega_max (?:= (?P<dt>[^\s;,)]+)|"
+                    r"in \[(?P<lo>[^,]+), (?P<hi>[^\]]+)\]) \(Lanczos, (?P<iterations>\d+) iterations")
 _LOOP = re.compile(r"^Loop time of (\S+) s on (.+?) for (\d+) steps with (\d+) particles", re.MULTILINE)
 # a non-finite number as C's printf or a shortest-round-trip writer spells it
 _NONFINITE = re.compile(r"(?<![A-Za-z0-9_.])[+-]?(?:nan(?:\([^)]*\))?|inf(?:inity)?)(?![A-Za-z0-9_])", re.IGNORECASE)
@@ -138,8 +145,9 @@ def run_scene(scene: Scene, workdir: Path | str, *, binary: str | Path, caps: Ca
               timeout_s: float | None = None, header: str = "") -> RunOutcome:
     """Run ``scene`` once, or record why it cannot run; never raises for an engine verdict.
 
-    The instability stop (exit 3) is an outcome, not an error: the studies look for it. Any other
-    failure is :data:`FAILED` with the engine's message. After a successful run the thermo
+    The instability stop and the refusal of a DT above the stability limit (both exit 3, status
+    :data:`UNSTABLE` and :data:`REFUSED`) are outcomes, not errors: the studies look for them. Any
+    other failure is :data:`FAILED` with the engine's message. After a successful run the thermo
     provenance must name the requested backend, thread count and precision (else ValueError:
     a study must not report numbers of a configuration that did not run).
     """
@@ -166,7 +174,8 @@ def run_script(script: str, workdir: Path | str, *, thermo_files: Sequence[str],
         res = run_culsm(script, workdir, backend=backend, threads=threads, binary=Path(caps.binary), quiet=False,
                         extra_args=caps.precision_args(precision), timeout_s=timeout_s)
     except CulsmInstabilityError as exc:
-        return RunOutcome(UNSTABLE, workdir, exit_code=3, message=str(exc), warnings=_warnings(exc.stderr))
+        status = REFUSED if _REFUSAL in str(exc) else UNSTABLE
+        return RunOutcome(status, workdir, exit_code=3, message=str(exc), warnings=_warnings(exc.stderr))
     except CulsmError as exc:
         return RunOutcome(FAILED, workdir, exit_code=exc.exit_code, message=str(exc), warnings=_warnings(exc.stderr))
     thermo = None
@@ -213,9 +222,19 @@ def _check_provenance(prov: Mapping[str, str], backend: str, threads: int | None
 
 
 def parse_estimate(stderr: str) -> float | None:
-    """The engine's ``2/omega_max`` from its DT warning, or None when it did not warn."""
+    """The engine's Gershgorin ``2/omega_max`` from its DT warning or refusal, or None when DT was
+    below it (no message)."""
     m = _ESTIMATE.search(stderr)
     return float(m.group(1)) if m else None
+
+
+def parse_sharp_limit(message: str) -> tuple[float, float, int] | None:
+    """(lower, upper, Lanczos iterations) of the sharp 2/omega_max a refusal or warning names."""
+    m = _SHARP.search(message)
+    if not m:
+        return None
+    lo, hi = (m["dt"], m["dt"]) if m["dt"] else (m["lo"], m["hi"])
+    return float(lo), float(hi), int(m["iterations"])
 
 
 # The estimate is printed with %g: six significant digits.
@@ -225,10 +244,9 @@ ESTIMATE_DIGITS_RTOL = 5e-6
 def engine_dt_estimate(scene: Scene, workdir: Path | str, *, binary: str | Path) -> float:
     """The engine's stability estimate 2/omega_max for ``scene`` (six significant digits).
 
-    The engine prints it only when DT exceeds it, so the scene is run for zero steps with
-    DT = 1e30. It is printed before the first step's checks; with initial velocities the run then
-    stops at step 0 with exit 3 (any velocity moves farther than the cutoff in a step of 1e30),
-    which is expected here. Infinite when nothing can vibrate (no warning at any DT).
+    The engine names it only when DT exceeds it, so the scene is run for zero steps with
+    DT = 1e30, which the engine refuses (exit 3, expected here) with a message naming the
+    Gershgorin bound and its sharp limit. Infinite when nothing can vibrate (no message at any DT).
     """
     probe_scene = dataclasses.replace(scene, dt=1e30, steps=0, dumps=(), thermo_every=0,
                                       halt_failure=None, write_data=None)

@@ -9,9 +9,11 @@ flying off) and an expectation:
               positions, PE and KE within :data:`AGREEMENT_TOL` of their scale, the thermo
               ``broken``/``intact`` counts and the final broken-spring set identical; plus the
               case's own physical check (separation, free flight, momentum).
-``unstable``  the time step is far beyond 2/omega_max: the engine must warn that DT exceeds its
-              estimate and stop with exit code 3 naming the step and the particle. Finishing
-              with exit 0 is a failure (a silently wrong run), whatever it wrote.
+``unstable``  the time step is beyond 2/omega_max: the engine must stop with exit code 3, either
+              refusing the run before the first step (its sharp Lanczos limit, named in the
+              message with DT, must be below DT; nothing written) or, after warning that DT
+              exceeds its estimate, at a check naming the step and the particle. Finishing with
+              exit 0 is a failure (a silently wrong run), whatever it wrote.
 
 In every case every file the engine wrote must be free of non-finite numbers.
 
@@ -40,7 +42,8 @@ from imagemech.io.datafile import LatticeData, read_data, write_data
 from imagemech.io.dump import read_dump_series
 from imagemech.scene import Clamp, Dump, Scene, Spring
 from imagemech.studies import lattices
-from imagemech.studies.engine import OK, UNSTABLE, Capabilities, nonfinite_outputs, run_scene
+from imagemech.studies.engine import (OK, REFUSED, UNSTABLE, Capabilities, nonfinite_outputs, parse_sharp_limit,
+                                      run_scene)
 from imagemech.studies.modes import omega_max
 
 AGREEMENT_TOL = 1e-9
@@ -392,6 +395,26 @@ def compare_runs(case: Case, culsm_dir: Path, lammps_dir: Path, twin_dir: Path, 
     return out
 
 
+def _judge_unstable(doc: dict[str, Any], out, cdir: Path, bad: list) -> dict[str, Any]:
+    """An ``unstable`` case passes when the engine refused it before the first step (the sharp
+    limit it names is below DT, no file written) or stopped it at a check naming the step and
+    the particle after its DT warning."""
+    sharp = parse_sharp_limit(out.message) if out.status == REFUSED else None
+    if sharp is not None:
+        doc["sharp_limit"] = {"dt_lo": sharp[0], "dt_hi": sharp[1], "iterations": sharp[2]}
+        written = [str(p.relative_to(cdir)) for p in cdir.rglob("*") if p.is_file() and p.name != "in.culsm"]
+        doc["written"] = written
+        refused = f"DT {doc['dt']:g} " in out.message and sharp[0] < doc["dt"] and not written
+        doc["verdict"] = "refused before the first step" if refused else "FAILED: refusal message or outputs wrong"
+        doc["passed"] = refused and not bad
+        return doc
+    named = out.status == UNSTABLE and "step" in out.message and "particle id" in out.message
+    doc["verdict"] = "stopped with the instability message" if named else (
+        "FAILED: finished without stopping (silently wrong)" if out.status == OK else f"FAILED: {out.status}")
+    doc["passed"] = named and doc["warned"] and not bad
+    return doc
+
+
 def run_case(case: Case, workdir: Path | str, *, caps: Capabilities, lammps_ranks: int = 1,
              neighbor: str = "paper4", threads: int = 1) -> dict[str, Any]:
     """Run one case with CuLSM (and, where it applies, its sensitivity twin and LAMMPS)."""
@@ -409,11 +432,7 @@ def run_case(case: Case, workdir: Path | str, *, caps: Capabilities, lammps_rank
         "wall_s": out.wall_s, **case.info,
     }
     if case.expect == "unstable":
-        named = out.status == UNSTABLE and "step" in out.message and "particle id" in out.message
-        doc["verdict"] = "stopped with the instability message" if named else (
-            "FAILED: finished without stopping (silently wrong)" if out.status == OK else f"FAILED: {out.status}")
-        doc["passed"] = named and doc["warned"] and not bad
-        return doc
+        return _judge_unstable(doc, out, cdir, bad)
     if out.status != OK or out.thermo is None:
         doc.update(verdict=f"FAILED: {out.status} {out.message}", passed=False)
         return doc

@@ -14,6 +14,9 @@ by at most 1 / (2 eps) of its share, which reaches growth * E0 only for eps < 1 
 (~5e-8). Both are far below the bisection tolerance, so the measured threshold is 2/omega_max of
 the linearised lattice to about ``rtol`` as long as the motion stays linear: the velocities are
 small enough that strains stay ~1e-6 (frequency shifts of that order) and springs never break.
+The engine refuses a run above its sharp (Lanczos) limit before the first step, so the unstable
+end of the bracket is now that refusal (``refused_trials``): the measured threshold is the
+engine's limit, checked against eigsh, and the stable trials below it still run.
 
 Long runs: a clamped lattice with random velocities and unbreakable springs, NVE (no damping, no
 prescribed motion), ``steps`` steps with a thermo row every ``every``; the relative energy error
@@ -35,7 +38,8 @@ import pandas as pd
 from imagemech.io.datafile import LatticeData, write_data
 from imagemech.scene import Clamp, Scene, Spring
 from imagemech.studies import lattices
-from imagemech.studies.engine import OK, UNSTABLE, Capabilities, engine_dt_estimate, nonfinite_outputs, run_scene
+from imagemech.studies.engine import (OK, REFUSED, UNSTABLE, Capabilities, engine_dt_estimate, nonfinite_outputs,
+                                      run_scene)
 from imagemech.studies.modes import gershgorin_omega_max, omega_max
 
 
@@ -95,13 +99,14 @@ class Trial:
 
 def trial(scene: Scene, dt: float, workdir: Path, *, caps: Capabilities, steps: int, growth: float,
           threads: int = 1) -> Trial:
-    """One run of ``steps`` steps at ``dt``: unstable if exit 3 or energy growth > ``growth``."""
+    """One run of ``steps`` steps at ``dt``: unstable if exit 3 (the engine stopped it, or refused
+    it before the first step because dt is above its sharp limit) or energy growth > ``growth``."""
     every = max(1, steps // 100)
     run = dataclasses.replace(scene, dt=float(dt), steps=int(steps), thermo_every=every, thermo_file="thermo.csv")
     out = run_scene(run, workdir, binary=caps.binary, caps=caps, threads=threads, header=f"stability dt {dt!r}")
     bad = len(nonfinite_outputs(workdir))
-    if out.status == UNSTABLE:
-        return Trial(dt, True, UNSTABLE, math.inf, bad)
+    if out.status in (UNSTABLE, REFUSED):  # stopped during the run, or refused before it
+        return Trial(dt, True, out.status, math.inf, bad)
     if out.status != OK or out.thermo is None:
         raise RuntimeError(f"{workdir}: stability trial at dt {dt} failed: {out.status} {out.message}")
     e = out.thermo["etotal"].to_numpy()
@@ -182,6 +187,7 @@ def threshold_study(s: StabilityScene, workdir: Path | str, *, caps: Capabilitie
         "measured_over_eigsh": th.dt_measured / dt_eig, "engine_over_measured": engine_dt / th.dt_measured,
         "engine_over_eigsh": engine_dt / dt_eig,
         "engine_stable": not th.trials[0].unstable,
+        "refused_trials": sum(t.status == REFUSED for t in th.trials),
         "trials": [dataclasses.asdict(t) for t in th.trials], "nonfinite": th.nonfinite,
     }
 

@@ -19,10 +19,13 @@ add_executable(culsm_tests
   test_breaking.cpp
   test_determinism.cpp
   test_slot_model.cpp
+  test_mixed.cpp
   test_ensemble.cpp
   test_io.cpp
   test_faults.cpp
   test_gpu.cpp
+  test_stability.cpp
+  test_data_file.cpp
 )
 target_link_libraries(culsm_tests PRIVATE culsm_core GTest::gtest_main)
 # The GPU tests call the CUDA runtime themselves (e.g. to fill the card before loading a scene).

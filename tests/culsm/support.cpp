@@ -39,9 +39,11 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-Session run_script(const std::string& text, BackendChoice backend, int threads, StepChoice step) {
+Session run_script(const std::string& text, BackendChoice backend, int threads, StepChoice step,
+                   Precision precision) {
   Session s;
   s.options.step = step;
+  s.options.precision = precision;
   s.options.quiet = true;
   s.options.backend = backend;
   s.options.threads = threads;

@@ -16,7 +16,7 @@ std::string read_file(const std::string& path);
 
 // Runs a script (lines separated by '\n') in-process; returns the finished session.
 Session run_script(const std::string& text, BackendChoice backend = BackendChoice::cpu, int threads = 1,
-                   StepChoice step = StepChoice::automatic);
+                   StepChoice step = StepChoice::automatic, Precision precision = Precision::float64);
 
 // A CSV with a leading '#' line: column name -> values.
 std::map<std::string, std::vector<double>> read_thermo(const std::string& path);

@@ -41,6 +41,18 @@ TEST(Breaking, LebBreaksAtTheFirstStepBeyondCutoffAndStaysBroken) {
   EXPECT_LT(10 + th.at("dx_2").back(), 10.1);  // came back inside RC and still broken
 }
 
+TEST(Breaking, RedefiningTheSpringTypeAfterARunDoesNotHealIt) {
+  // A new `bond` line for a type changes its parameters; a spring that broke stays broken.
+  const std::string dir = test::scratch_dir("break_redefine");
+  const std::string data = two_particles(dir);
+  test::run_script("read_data " + data + "\nbond 1 leb 1e-3 10 10.1\nfix 1 0 0 0\nfix 2 0.003 0 0\n"
+                   "thermo 1 " + dir + "/t.csv\nrun 1 40\nfix 2 -0.003 0 0\nbond 1 leb 2e-3 10 10.5\nrun 1 40\n");
+  const auto th = test::read_thermo(dir + "/t.csv");
+  EXPECT_EQ(th.at("broken").back(), 1.0);
+  EXPECT_EQ(th.at("pe").back(), 0.0);
+  EXPECT_LT(10 + th.at("dx_2").back(), 10.5);  // well inside the new RC, and still no force
+}
+
 TEST(Breaking, LecsUsesInitialLengthAndStrain) {
   const std::string dir = test::scratch_dir("break_lecs");
   const std::string data = two_particles(dir);

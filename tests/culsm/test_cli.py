@@ -41,13 +41,21 @@ def test_cuda_backend_without_gpu_is_a_usage_error(culsm_bin: Path, tmp_path: Pa
 
 
 def test_stability_warning_names_the_estimate(culsm_bin: Path, tmp_path: Path) -> None:
-    # K = 1e-3, m = 1: the bound is omega_max^2 <= 2 springs * 2 K / m = 4e-3, dt_max = 2/omega = 31.6.
+    # K = 1e-3, m = 1: the bound is omega_max^2 <= 2 springs * 2 K / m = 4e-3, dt_max = 2/omega = 31.6;
+    # the free three-particle chain's top eigenvalue is 3 K / m, so the sharp limit is 36.5148 and
+    # DT 37 is refused.
     script = tmp_path / "in.s"
-    script.write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nrun 30 1\nrun 33 1\n")
+    script.write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nrun 30 1\nrun 33 1\nrun 37 1\n")
     res = culsm(culsm_bin, "--quiet", str(script))
-    assert res.returncode == 0, res.stderr
-    warnings = [line for line in res.stderr.splitlines() if "warning" in line]
-    assert warnings == [f"culsm: warning: {script}:4: DT 33 exceeds the stability estimate 2/omega_max = 31.6228"]
+    assert res.returncode == 3, res.stderr
+    warnings = [line for line in res.stderr.splitlines() if line.startswith("culsm: warning")]
+    assert warnings == [f"culsm: warning: {script}:4: DT 33 exceeds the stability estimate 2/omega_max = 31.6228 "
+                        "(Gershgorin bound) but is 9.63% below the sharp limit 2/omega_max = 36.5148 (Lanczos, "
+                        "3 iterations)"]
+    assert res.stderr.splitlines()[-1] == (
+        f"culsm: error: {script}:5: run: DT 37 exceeds the stability limit of velocity Verlet, 2/omega_max = 36.5148 "
+        "(Lanczos, 3 iterations; Gershgorin bound 2/omega_max = 31.6228): the run is unstable; refused before the "
+        "first step")
 
 
 def test_progress_bar_on_request(culsm_bin: Path, tmp_path: Path) -> None:

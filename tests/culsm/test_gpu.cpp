@@ -122,6 +122,25 @@ TEST(Gpu, FusedStepGivesTheTwoPassStepsBitsAndTheCpusThroughFracture) {
   EXPECT_GT(test::read_thermo(dir + "/fused/thermo.csv").at("broken").back(), 10.0);
 }
 
+TEST(Gpu, MixedPrecisionGivesTheCpusMixedBits) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // --precision mixed runs the same bodies on both backends (float32 storage, float64
+  // arithmetic, no FMA): the same bits through fracture, as in float64.
+  const std::string dir = test::scratch_dir("gpu_mixed");
+  for (const char* b : {"gpu", "cpu"}) fs::create_directories(dir + "/" + b);
+  const std::string run = "run 0.1 2000\n";
+  const Session g = test::run_script(test::pulled_lattice(dir, dir + "/gpu", 41, 23, "leb 1 1 1.05", 0.05) + run,
+                                     BackendChoice::cuda, 1, StepChoice::automatic, Precision::mixed);
+  test::run_script(test::pulled_lattice(dir, dir + "/cpu", 41, 23, "leb 1 1 1.05", 0.05) + run, BackendChoice::cpu, 2,
+                   StepChoice::fused, Precision::mixed);
+  ASSERT_NE(g.provenance.find("precision mixed"), std::string::npos) << g.provenance;
+  for (int step = 0; step <= 2000; step += 250) {
+    const std::string name = "/d." + std::to_string(step);
+    EXPECT_EQ(test::read_file(dir + "/gpu" + name), test::read_file(dir + "/cpu" + name)) << "step " << step;
+  }
+  EXPECT_GT(test::read_thermo(dir + "/gpu/thermo.csv").at("broken").back(), 10.0);
+}
+
 TEST(Gpu, SceneThatDoesNotFitIsRefusedBeforeAllocating) {
 #ifndef CULSM_TEST_CUDA_RUNTIME
   GTEST_SKIP() << "built without CUDA";

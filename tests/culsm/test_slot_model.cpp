@@ -43,9 +43,10 @@ TEST(SlotModel, WordKeepsOffsetTypeAndFlagAtTheirLimits) {
       }
 }
 
-TEST(SlotModel, WordsNameEachSlotsNeighbourTypeAndBrokenSprings) {
-  FlatModel fm = chain(4, {1, 2, 1});
-  fm.code[1] = 0;  // the middle spring is broken for good
+TEST(SlotModel, WordsNameEachSlotsNeighbourParametersAndBrokenSprings) {
+  FlatModel fm = chain(5, {1, 2, 1, 3});
+  fm.k[1] = 2;     // type 2: its own parameter set
+  fm.code[1] = 0;  // and broken for good; type 3 has type 1's parameters and shares its set
   SlotModel slots;
   ASSERT_TRUE(build_slot_model(fm, slots));
   ASSERT_EQ(fm.adj.width, 2);
@@ -58,17 +59,27 @@ TEST(SlotModel, WordsNameEachSlotsNeighbourTypeAndBrokenSprings) {
         continue;
       }
       EXPECT_EQ(slot_neighbour(i, w), (e & 1) ? fm.si[s] : fm.sj[s]);
-      EXPECT_EQ(w & kSlotTypeMask, fm.stype[s]);
+      const int32_t set = w & kSlotTypeMask;
+      EXPECT_EQ(slots.type_k[set], fm.k[s]);
+      EXPECT_EQ(slots.type_r0[set], fm.r0[s]);
+      if (s != 1) {
+        EXPECT_EQ(slots.type_code[set], fm.code[s]);
+      }
       EXPECT_EQ((w & kSlotBroken) != 0, s == 1);
     }
-  EXPECT_EQ(slots.type_k.size(), 3u);
+  EXPECT_EQ(slots.type_k.size(), 3u) << "padding, type 1 with type 3, type 2";
 }
 
 TEST(SlotModel, RefusesWhatOneWordCannotHold) {
   SlotModel slots;
   std::vector<int32_t> many(kSlotTypeMask + 1);
   for (size_t s = 0; s < many.size(); ++s) many[s] = static_cast<int32_t>(s + 1);
-  EXPECT_FALSE(build_slot_model(chain(static_cast<int64_t>(many.size()) + 1, many), slots)) << "128 spring types";
+  FlatModel same = chain(static_cast<int64_t>(many.size()) + 1, many);
+  EXPECT_TRUE(build_slot_model(same, slots)) << "128 spring types of one material (an ensemble's)";
+  EXPECT_EQ(slots.type_k.size(), 2u);
+  FlatModel distinct = same;
+  for (size_t s = 0; s < many.size(); ++s) distinct.k[s] = 1 + double(s);
+  EXPECT_FALSE(build_slot_model(distinct, slots)) << "128 distinct parameter sets";
 
   FlatModel far = chain(2, {1});  // one spring between particles kSlotMaxOffset + 1 apart
   far.n = kSlotMaxOffset + 2;

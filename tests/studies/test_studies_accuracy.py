@@ -14,7 +14,7 @@ from imagemech.analysis.properties import gauge_length
 from imagemech.io.datafile import write_data
 from imagemech.scene import Clamp, Scene, Spring
 from imagemech.studies import accuracy, lattices
-from imagemech.studies.engine import NO_GPU, OK, UNSTABLE, UNSUPPORTED
+from imagemech.studies.engine import NO_GPU, OK, REFUSED, UNSTABLE, UNSUPPORTED
 
 # Velocity Verlet is second order; the claim is a log-log slope within 10% of 2. The fit
 # uses dt <= 0.5 x 2/omega_max, where the leading error term dominates (measured here: 2.00-2.02).
@@ -50,7 +50,7 @@ def test_every_configuration_has_a_row_with_an_honest_status(sweep, caps):
     assert sorted(got) == sorted(expected)
     for _, r in df.iterrows():
         why = caps.unavailable(r["backend"], r["precision"])
-        assert r["status"] == why if why else r["status"] in (OK, UNSTABLE)
+        assert r["status"] == why if why else r["status"] in (OK, UNSTABLE, REFUSED)
         if r["status"] in (UNSUPPORTED, NO_GPU):
             assert not np.isfinite(r.get("wall_s", np.nan)) and not np.isfinite(r.get("position", np.nan))
     ran = df[df["status"] == OK]
@@ -83,6 +83,8 @@ def test_above_the_limit_is_recorded_not_hidden(sweep):
     df, _, _ = sweep
     above = df[(df["dt_over_critical"] > 1.0) & (df["backend"] == "cpu") & (df["precision"] == "float64")]
     assert len(above) == 2  # both cadences
-    # either the engine stopped it, or it ran (exit 0) and its errors show it: the table says which
+    # the engine refuses a DT above its sharp limit before the first step (it used to run some to
+    # the end with exit 0 and a shattered lattice); the row says so and carries no numbers
     for _, r in above.iterrows():
-        assert r["status"] == UNSTABLE or r["position"] > 0.1
+        assert r["status"] == REFUSED, r["message"]
+        assert "refused before the first step" in r["message"] and not np.isfinite(r.get("position", np.nan))

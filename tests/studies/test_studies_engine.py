@@ -1,5 +1,6 @@
 """What the studies rely on from the engine: its estimate is the Gershgorin bound, a planted
-unstable scene stops with exit 3 and writes nothing non-finite, and segmenting a run or changing
+unstable scene is refused with exit 3 and writes nothing, a runaway particle stops a run with
+exit 3 and nothing non-finite, and segmenting a run or changing
 the thread count does not change a bit of the trajectory."""
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ import pytest
 from imagemech.io.datafile import write_data
 from imagemech.scene import Clamp, Dump, Scene, Spring
 from imagemech.studies import accuracy, lattices, modes
-from imagemech.studies.engine import (ESTIMATE_DIGITS_RTOL, OK, UNSTABLE, engine_dt_estimate, nonfinite_outputs,
-                                      parse_version, run_scene)
+from imagemech.studies.engine import (ESTIMATE_DIGITS_RTOL, OK, REFUSED, UNSTABLE, engine_dt_estimate,
+                                      nonfinite_outputs, parse_estimate, parse_sharp_limit, parse_version, run_scene)
 
 
 def _lattice(tmp_path, name, spec, k, velocity=0.0):
@@ -54,23 +55,37 @@ def test_probe_agrees_with_version(caps, culsm_copy):
     assert caps.precisions["float64"]
 
 
-def test_planted_unstable_scene_stops_with_exit_3_and_no_nonfinite_output(tmp_path, caps):
-    """dt = 3 x 2/omega_max: the highest mode grows by ~|lambda|^2 = 50 per step; the engine must
-    warn before the run, stop at its next check with the step and particle id, and every file it
-    wrote (thermo rows, dumps up to then) must hold finite numbers only."""
+def test_planted_unstable_scene_is_refused_with_exit_3_and_writes_nothing(tmp_path, caps):
+    """dt = 3 x 2/omega_max: the highest mode would grow by ~|lambda|^2 = 50 per step. The engine
+    refuses the run before the first step (exit 3), naming DT, its sharp limit (Lanczos, which is
+    2/omega_max of eigsh) and the Gershgorin bound, and writes no file."""
     spec, k = SCENES["homogeneous"]
     data, scene = _lattice(tmp_path, "unstable", spec, k, velocity=1e-4)
-    dt = 3.0 * modes.omega_max(data, scene).dt_critical
-    scene = dataclasses.replace(scene, dt=dt, steps=2000, thermo_every=50,
+    dt_critical = modes.omega_max(data, scene).dt_critical
+    scene = dataclasses.replace(scene, dt=3.0 * dt_critical, steps=2000, thermo_every=50,
                                 dumps=(Dump("dumps/dump.%d", 10, ("id", "type", "x", "y", "vx", "vy")),))
     out = run_scene(scene, tmp_path / "run", binary=caps.binary, caps=caps)
-    assert out.status == UNSTABLE and out.exit_code == 3
+    assert out.status == REFUSED and out.exit_code == 3, out.message
+    lo, hi, iterations = parse_sharp_limit(out.message)
+    assert lo * (1 - 1e-5) <= dt_critical <= hi * (1 + 1e-5) and 0 < iterations <= 100
+    assert parse_estimate(out.message) == pytest.approx(2.0 / modes.gershgorin_omega_max(data, scene),
+                                                        rel=ESTIMATE_DIGITS_RTOL)
+    written = [p for p in (tmp_path / "run").rglob("*") if p.is_file() and p.name != "in.culsm"]
+    assert written == []
+
+
+def test_particle_outrunning_its_springs_stops_at_the_first_check(tmp_path, caps):
+    """The run-time check stays: at a stable dt, particles launched faster than the longest cutoff
+    per step stop the run with exit 3 at the first check, naming the step and the particle, and
+    nothing non-finite is written."""
+    spec, k = SCENES["homogeneous"]
+    data, scene = _lattice(tmp_path, "fast", spec, k, velocity=50.0)
+    scene = dataclasses.replace(scene, dt=0.2 * modes.omega_max(data, scene).dt_critical, steps=100)
+    out = run_scene(scene, tmp_path / "run", binary=caps.binary, caps=caps)
+    assert out.status == UNSTABLE and out.exit_code == 3, out.message
     m = re.search(r"step (\d+): particle id (\d+)", out.message)
-    # checked at every event (dumps every 10 steps): by step 10 the highest mode has grown ~1e17
-    assert m and int(m.group(1)) == 10 and 1 <= int(m.group(2)) <= data.natoms
-    assert any("exceeds the stability estimate" in w for w in out.warnings)
+    assert m and int(m.group(1)) == 0 and 1 <= int(m.group(2)) <= data.natoms
     assert nonfinite_outputs(tmp_path / "run") == []
-    assert sorted(p.name for p in (tmp_path / "run" / "dumps").iterdir())  # it did write dumps before the stop
 
 
 def test_segmented_run_and_thread_count_give_the_same_bits(tmp_path, caps):

@@ -1,23 +1,18 @@
 """The hard cases at CI size: each runs correctly (CuLSM against LAMMPS, to round-off, plus the
-case's own physics check) or stops with the instability message, and nothing non-finite is ever
-written. One case is a known engine defect (docs/studies.md, "Findings")."""
+case's own physics check) or stops with exit 3, and nothing non-finite is ever written. The cases
+with a DT beyond 2/omega_max are refused before the first step by the engine's sharp stability
+check (docs/studies.md, "Findings": through_crack_dt_1.2 used to end with exit 0 and a shattered
+lattice)."""
 
 from __future__ import annotations
 
 import pytest
 
 from imagemech.studies import hardcases
-
-KNOWN_ENGINE_DEFECT = {
-    "through_crack_dt_1.2": "engine finding: at 1.05-1.2 x 2/omega_max the blow-up is arrested by the springs it "
-                            "breaks, no particle outruns the cutoff, and the run ends with exit 0 (only the "
-                            "pre-run DT warning); see docs/studies.md",
-}
+from imagemech.studies.engine import REFUSED
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=KNOWN_ENGINE_DEFECT[n])) if n in KNOWN_ENGINE_DEFECT
-    else n for n in hardcases.CASES])
+@pytest.mark.parametrize("name", list(hardcases.CASES))
 def test_hard_case(tmp_path, caps, name):
     case = hardcases.build_case(name, tmp_path, ci=True)
     doc = hardcases.run_case(case, tmp_path, caps=caps)
@@ -27,6 +22,21 @@ def test_hard_case(tmp_path, caps, name):
         a = doc["agreement"]
         assert a["counts_equal"] and a["broken_sets_equal"]
         assert a["positions"] <= max(hardcases.AGREEMENT_TOL, a["positions_twin"])
+
+
+def test_through_crack_at_1_2_is_refused_naming_dt_and_the_sharp_limit(tmp_path, caps):
+    """The former engine finding: 1.2 x 2/omega_max (eigsh) is refused, and the sharp limit the
+    engine names is that 2/omega_max (to its six printed digits)."""
+    case = hardcases.build_case("through_crack_dt_1.2", tmp_path, ci=True)
+    doc = hardcases.run_case(case, tmp_path, caps=caps)
+    assert doc["expect"] == "unstable" and doc["status"] == REFUSED, doc["message"]
+    msg = doc["message"]
+    assert f"DT {case.scene.dt:g} exceeds the stability limit of velocity Verlet, 2/omega_max " in msg, msg
+    assert "Gershgorin bound 2/omega_max = " in msg and "the run is unstable; refused before the first step" in msg
+    dt_critical = case.scene.dt / case.info["dt_over_critical"]
+    lo, hi = doc["sharp_limit"]["dt_lo"], doc["sharp_limit"]["dt_hi"]
+    assert lo * (1 - 1e-5) <= dt_critical <= hi * (1 + 1e-5), (lo, hi, dt_critical)
+    assert doc["written"] == []
 
 
 def test_every_case_is_in_the_schema():

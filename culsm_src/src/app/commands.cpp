@@ -39,12 +39,15 @@ real parse_positive(const std::string& tok, const Where& at, const char* what) {
   return v;
 }
 
-// Writes the parameters of spring type t into its springs (lecs: R0 from the current length).
-void apply_spring_type(System& sys, int t, const Where& at) {
+// Writes the parameters of spring type t into its springs from index `first` on (lecs: R0 from
+// the current length). keep_broken: the type was defined before, so its springs with code 0
+// broke in a run and stay broken (a new `bond` line changes K, R0 and RC, it does not heal).
+void apply_spring_type(System& sys, int t, const Where& at, int64_t first = 0, bool keep_broken = false) {
   const SpringType& st = sys.stypes[t];
   if (!st.defined) return;
-  for (int64_t s = 0; s < sys.m(); ++s) {
+  for (int64_t s = first; s < sys.m(); ++s) {
     if (sys.stype[s] != t) continue;
+    const bool broken = keep_broken && is_broken_for_good(sys.cutoff_code[s]);
     real r0 = st.r0, rc = st.rc;
     if (st.style == SpringStyle::lecs) {
       real r2 = 0;
@@ -59,7 +62,7 @@ void apply_spring_type(System& sys, int t, const Where& at) {
     }
     sys.k[s] = st.k;
     sys.r0[s] = r0;
-    sys.cutoff_code[s] = encode_cutoff(st.style, rc);
+    sys.cutoff_code[s] = broken ? real(0) : encode_cutoff(st.style, rc);
   }
 }
 
@@ -126,6 +129,7 @@ void cmd_bond(Session& s, const Args& a, const Where& at) {
   const int64_t t = parse_int(a[0], at, "spring type");
   if (t < 1 || t > 1'000'000) fail(at, "spring type " + a[0] + " is out of range");
   if (t > s.sys.nspring_types()) s.sys.stypes.resize(static_cast<size_t>(t) + 1);
+  const bool redefined = s.sys.stypes[t].defined;
   SpringType st;
   st.defined = true;
   const std::string& style = a[1];
@@ -145,7 +149,7 @@ void cmd_bond(Session& s, const Args& a, const Where& at) {
     fail(at, "unknown spring style '" + style + "' (leb, lecs or cut)");
   }
   s.sys.stypes[t] = st;
-  apply_spring_type(s.sys, static_cast<int>(t), at);
+  apply_spring_type(s.sys, static_cast<int>(t), at, 0, redefined);
   s.touch(true);
 }
 
@@ -158,12 +162,13 @@ void cmd_create_bonds(Session& s, const Args& a, const Where& at) {
   const real rmin = parse_real(a[3], at, "RMIN"), rmax = parse_positive(a[4], at, "RMAX");
   if (rmin < 0 || rmin > rmax) fail(at, "need 0 <= RMIN <= RMAX");
   if (bt > s.sys.nspring_types()) s.sys.stypes.resize(static_cast<size_t>(bt) + 1);
+  const int64_t existing = s.sys.m();
   try {
     create_bonds(s.sys, ti, tj, static_cast<int>(bt), rmin, rmax);
   } catch (const std::invalid_argument& e) {
     fail(at, std::string("create_bonds: ") + e.what());
   }
-  apply_spring_type(s.sys, static_cast<int>(bt), at);
+  apply_spring_type(s.sys, static_cast<int>(bt), at, existing);  // the new springs only
   s.touch(true);
 }
 

@@ -217,7 +217,7 @@ void Ensemble::run_group(const std::vector<Scene*>& members) {
     const std::string where = backend_->memory_report();
     if (!where.empty()) std::printf("culsm: %s\n", where.c_str());
   }
-  for (SceneRun& r : runs) r.s->provenance = provenance_of(*backend_);
+  for (SceneRun& r : runs) r.s->provenance = provenance_of(*backend_, r.s->options.precision);
   auto unpack = [&](SceneRun& r) {
     System& sys = r.s->sys;
     const System& u = packed_;

@@ -25,6 +25,10 @@ constexpr const char* kHelp =
     "                           at most OMP_NUM_THREADS or all cores; results do not depend on it)\n"
     "  --step auto|two-pass|fused  the time step's kernels (same bits; auto: the backend's faster\n"
     "                           one, fused on CUDA where every spring of a type shares K, R0, RC)\n"
+    "  --precision float64|mixed  storage of the time step (default float64). mixed: float32\n"
+    "                           displacements over float32 reference positions re-taken every\n"
+    "                           1000 steps, and float32 velocities; float64 arithmetic; fused\n"
+    "                           step only; outputs and checkpoints stay float64\n"
     "  --ensemble LIST          run the scripts listed in LIST (one per line) as one ensemble:\n"
     "                           packed onto one backend, each with its own outputs, bitwise as\n"
     "                           if run alone; exit code of the first failed scene\n"
@@ -75,6 +79,11 @@ culsm::Options parse_options(int argc, char** argv) {
       else if (st == "two-pass") opt.step = culsm::StepChoice::two_pass;
       else if (st == "fused") opt.step = culsm::StepChoice::fused;
       else usage_error("--step must be auto, two-pass or fused");
+    } else if (a == "--precision") {
+      const std::string pr = value();
+      if (pr == "float64") opt.precision = culsm::Precision::float64;
+      else if (pr == "mixed") opt.precision = culsm::Precision::mixed;
+      else usage_error("--precision must be float64 or mixed");
     } else if (a == "--ensemble") {
       opt.ensemble = value();
     } else if (a == "--quiet") {
@@ -90,6 +99,8 @@ culsm::Options parse_options(int argc, char** argv) {
     }
   }
   if (!opt.ensemble.empty() && !opt.script.empty()) usage_error("--ensemble LIST takes no SCRIPT");
+  if (opt.precision == culsm::Precision::mixed && opt.step == culsm::StepChoice::two_pass)
+    usage_error("--precision mixed runs on the fused step, not --step two-pass");
   return opt;
 }
 

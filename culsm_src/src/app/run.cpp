@@ -1,10 +1,11 @@
-// `run DT N [upto]`: checks, the time origin and the stability estimate, then the time loop
+// `run DT N [upto]`: checks (the stability limit among them), the time origin, then the time loop
 // (app/group_run.cpp) on this session's backend, or on the ensemble's (app/ensemble.cpp).
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <string>
 
 #include "app/ensemble.hpp"
 #include "app/group_run.hpp"
@@ -31,6 +32,41 @@ void check_ready(const System& sys, const Where& at) {
       fail(at, "run: spring type " + std::to_string(t) + " has no 'bond' definition");
 }
 
+// "2/omega_max = X", or the interval where its ends differ in six digits.
+std::string sharp_limit_text(const SharpEstimate& e) {
+  char lo[32], hi[32];
+  std::snprintf(lo, sizeof lo, "%g", e.dt_stable());
+  std::snprintf(hi, sizeof hi, "%g", e.dt_unstable());
+  return std::string(lo) == hi ? std::string("2/omega_max = ") + hi
+                               : std::string("2/omega_max in [") + lo + ", " + hi + "]";
+}
+
+// Velocity Verlet's stability limit (model/stability.hpp), before any step or output. The
+// Gershgorin bound costs one pass over the springs; only a DT above it pays for Lanczos, which
+// refuses the run (exit 3) when DT is above the sharp limit or within its uncertainty, and
+// otherwise leaves a warning with the margin.
+void check_stability(const System& sys, real dt, int threads, const Where& at) {
+  const StabilityEstimate bound = estimate_stability(sys);
+  if (dt <= bound.dt_max) return;
+  const SharpEstimate sharp = sharp_stability(sys, bound.omega_max * bound.omega_max, dt, threads);
+  const std::string where = at.file + ":" + std::to_string(at.line) + ": ";
+  char text[512];
+  if (dt > sharp.dt_stable()) {
+    const bool certain = dt > sharp.dt_unstable();
+    std::snprintf(text, sizeof text,
+                  "run: DT %g %s the stability limit of velocity Verlet, %s (Lanczos, %d iterations; Gershgorin "
+                  "bound 2/omega_max = %g): the run %s unstable; refused before the first step",
+                  dt, certain ? "exceeds" : "is within the uncertainty of", sharp_limit_text(sharp).c_str(),
+                  sharp.iterations, bound.dt_max, certain ? "is" : "may be");
+    throw UnstableError(where + text);
+  }
+  std::fprintf(stderr,
+               "culsm: warning: %sDT %g exceeds the stability estimate 2/omega_max = %g (Gershgorin bound) but is "
+               "%.3g%% below the sharp limit %s (Lanczos, %d iterations)\n",
+               where.c_str(), dt, bound.dt_max, 100 * (1 - dt / sharp.dt_stable()), sharp_limit_text(sharp).c_str(),
+               sharp.iterations);
+}
+
 }  // namespace
 
 std::unique_ptr<Backend> choose_backend(const Options& opt) {
@@ -38,15 +74,15 @@ std::unique_ptr<Backend> choose_backend(const Options& opt) {
   if (opt.backend == BackendChoice::cuda) {
     if (!cuda_compiled()) throw Error(kExitUsage, "--backend cuda: this culsm was built without CUDA");
     if (!gpu) throw Error(kExitUsage, "--backend cuda: no CUDA device is available");
-    return make_cuda_backend(opt.step);
+    return make_cuda_backend(opt.step, opt.precision);
   }
-  if (opt.backend == BackendChoice::automatic && gpu) return make_cuda_backend(opt.step);
-  return make_cpu_backend(opt.threads, opt.step);
+  if (opt.backend == BackendChoice::automatic && gpu) return make_cuda_backend(opt.step, opt.precision);
+  return make_cpu_backend(opt.threads, opt.step, opt.precision);
 }
 
-std::string provenance_of(const Backend& backend) {
+std::string provenance_of(const Backend& backend, Precision precision) {
   return std::string("culsm ") + CULSM_VERSION + " commit " + CULSM_GIT_COMMIT + " backend " + backend.describe() +
-         " precision float64";
+         " precision " + (precision == Precision::mixed ? "mixed" : "float64");
 }
 
 void run_command(Session& s, real dt, int64_t nsteps, bool upto, const Where& at) {
@@ -54,15 +90,14 @@ void run_command(Session& s, real dt, int64_t nsteps, bool upto, const Where& at
   check_ready(sys, at);
   const int64_t end = upto ? nsteps : sys.step + nsteps;
   if (end < sys.step) fail(at, "run upto " + std::to_string(nsteps) + ": already at step " + std::to_string(sys.step));
+  // sys is current here: every run ends with the backend's state fetched (GroupRun::run, and an
+  // ensemble unpacks each scene's part), and commands that change it reload the backend.
+  check_stability(sys, dt, s.options.threads, at);
   if (dt != sys.dt) {  // a new time origin only when dt changes (see System::time)
     sys.time_origin = sys.time();
     sys.step_origin = sys.step;
     sys.dt = dt;
   }
-  const StabilityEstimate est = estimate_stability(sys);
-  if (dt > est.dt_max)
-    std::fprintf(stderr, "culsm: warning: %s:%ld: DT %g exceeds the stability estimate 2/omega_max = %g\n",
-                 at.file.c_str(), at.line, dt, est.dt_max);
   if (s.ensemble) return s.ensemble->run(s, end);
 
   if (!s.backend) s.backend = choose_backend(s.options);
@@ -71,7 +106,7 @@ void run_command(Session& s, real dt, int64_t nsteps, bool upto, const Where& at
     s.backend_current = true;
     const std::string where = s.backend->memory_report();
     if (!s.options.quiet && !where.empty()) std::printf("culsm: %s\n", where.c_str());
-    s.provenance = provenance_of(*s.backend);
+    s.provenance = provenance_of(*s.backend, s.options.precision);
   }
   s.backend->setup({dt, sys.damping});
 

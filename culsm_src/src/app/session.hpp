@@ -21,6 +21,7 @@ struct Options {
   BackendChoice backend = BackendChoice::automatic;
   int threads = 0;  // 0: OpenMP default
   StepChoice step = StepChoice::automatic;
+  Precision precision = Precision::float64;
   bool quiet = false;
   bool progress = false;  // forced on; otherwise only when stderr is a terminal
   std::string script;     // empty: standard input
@@ -69,6 +70,6 @@ void run_command(Session& session, real dt, int64_t nsteps, bool upto, const Whe
 
 // The backend the options ask for (app/run.cpp), and the provenance line of outputs made on it.
 std::unique_ptr<Backend> choose_backend(const Options& opt);
-std::string provenance_of(const Backend& backend);
+std::string provenance_of(const Backend& backend, Precision precision);
 
 }  // namespace culsm

@@ -17,6 +17,10 @@ namespace culsm {
 // automatic: the backend's faster one (CPU: two-pass; CUDA: fused where the springs allow it).
 enum class StepChoice { automatic, two_pass, fused };
 
+// Storage precision of the step (kernel_data.hpp): float64, or float32 displacements and
+// velocities over float32 reference positions, with float64 arithmetic (fused step only).
+enum class Precision { float64, mixed };
+
 struct RunParams {
   real dt = 0;
   real damping = 0;  // fix viscous gamma
@@ -96,12 +100,14 @@ class Backend {
   virtual int64_t first_unstable() = 0;
 };
 
-std::unique_ptr<Backend> make_cpu_backend(int threads, StepChoice step = StepChoice::automatic);
+std::unique_ptr<Backend> make_cpu_backend(int threads, StepChoice step = StepChoice::automatic,
+                                          Precision precision = Precision::float64);
 
 // CUDA backend (backend/cuda/); only when the engine was built with CUDA.
 bool cuda_compiled();
 // Number of usable CUDA devices (0 without a driver or a GPU).
 int cuda_device_count();
-std::unique_ptr<Backend> make_cuda_backend(StepChoice step = StepChoice::automatic);
+std::unique_ptr<Backend> make_cuda_backend(StepChoice step = StepChoice::automatic,
+                                           Precision precision = Precision::float64);
 
 }  // namespace culsm

@@ -11,6 +11,7 @@
 #include "backend/backend.hpp"
 #include "backend/device_arrays.hpp"
 #include "backend/kernel_data.hpp"
+#include "io/errors.hpp"
 
 namespace culsm {
 namespace {
@@ -40,8 +41,9 @@ class CpuBackend final : public Backend {
   // threads = 0: as many as pay off. A step costs ~10 ns per particle and a parallel region's
   // barriers ~1-5 us (much more when the cores are shared), so small scenes get fewer threads;
   // the results do not depend on the count.
-  CpuBackend(int threads, StepChoice step)
-      : requested_(threads), threads_(threads > 0 ? threads : omp_get_max_threads()), step_(step) {}
+  CpuBackend(int threads, StepChoice step, Precision precision)
+      : requested_(threads), threads_(threads > 0 ? threads : omp_get_max_threads()), step_(step),
+        mixed_(precision == Precision::mixed) {}
 
   std::string describe() const override {
     return "cpu threads " + std::to_string(threads_) + (fused_ ? " fused" : "");
@@ -56,13 +58,15 @@ class CpuBackend final : public Backend {
     }
     // The two-pass step (one square root per spring) is the faster one on CPUs. The fused step,
     // the GPU's, runs here on request: the tests use it to show that both steps give the same bits.
-    fused_ = step_ == StepChoice::fused && build_slot_model(model_, slots_);
+    fused_ = (step_ == StepChoice::fused || mixed_) && build_slot_model(model_, slots_);
+    if (mixed_ && !fused_) throw Error(kExitUsage, kMixedNeedsFused);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
       x_[c] = sys.x[c];
       v_[c] = sys.v[c];
       f_[c] = sys.f[c];
       fs_[c].assign(fused_ ? 0 : static_cast<size_t>(model_.m) + 1, 0);
-      xn_[c].assign(fused_ ? static_cast<size_t>(model_.n) : 0, 0);
+      xn_[c].assign(fused_ && !mixed_ ? static_cast<size_t>(model_.n) : 0, 0);
+      for (auto* a : {&xr_[c], &u_[c], &un_[c], &vm_[c]}) a->assign(mixed_ ? static_cast<size_t>(model_.n) : 0, 0);
     }
     forces_valid_ = sys.forces_valid;
   }
@@ -77,7 +81,11 @@ class CpuBackend final : public Backend {
   }
 
   void advance(int64_t nsteps) override {
-    dispatch([&](auto p) { run_steps(p, nsteps); });
+    for (int64_t done = 0; done < nsteps;) {  // mixed: a new reference every kMixedMaxBatch steps
+      const int64_t batch = mixed_ ? std::min(nsteps - done, kMixedMaxBatch) : nsteps;
+      dispatch([&](auto p) { run_steps(p, batch); });
+      done += batch;
+    }
   }
 
   void fetch(System& sys) override {
@@ -173,6 +181,13 @@ class CpuBackend final : public Backend {
       p.first_slot = slots_.first_slot.data();
       for (int c = 0; c < D; ++c) p.xn[c] = xn_[c].data();
     }
+    if (mixed_)
+      for (int c = 0; c < D; ++c) {
+        p.xr[c] = xr_[c].data();
+        p.u[c] = u_[c].data();
+        p.un[c] = un_[c].data();
+        p.vm[c] = vm_[c].data();
+      }
     return p;
   }
 
@@ -202,8 +217,9 @@ class CpuBackend final : public Backend {
   }
 
   // The fused step (see kernel_data.hpp): drifted positions go to the other buffer, the buffers
-  // swap every step, and the result is copied home when the batch ends on the other one.
-  template <int D, int W>
+  // swap every step, and the result is copied home when the batch ends on the other one. Mixed:
+  // the displacements ping-pong instead, and the batch folds them into x at its end.
+  template <int D, int W, bool Mixed>
   void run_fused_steps(const KernelData<D>& shared, int64_t nsteps) {
     const int64_t n = shared.n, m = shared.m;
 #pragma omp parallel num_threads(threads_)
@@ -211,17 +227,28 @@ class CpuBackend final : public Backend {
       KernelData<D> p = shared;
 #pragma omp for schedule(static)
       for (int64_t i = 0; i < n; ++i) initial_body(p, i);
+      if constexpr (Mixed) {
+#pragma omp for schedule(static)
+        for (int64_t i = 0; i < n; ++i) fold_in_body(p, i);
+      }
       for (int64_t step = 0; step < nsteps; ++step) {
         if (step + 1 < nsteps) {
+          p.drift = step;
 #pragma omp for schedule(static)
-          for (int64_t i = 0; i < n; ++i) fused_particle_body<D, W, StepEnd::fused_next_initial>(p, i);
-          for (int c = 0; c < D; ++c) std::swap(p.x[c], p.xn[c]);
+          for (int64_t i = 0; i < n; ++i) fused_particle_body<D, W, StepEnd::fused_next_initial, Mixed>(p, i);
+          for (int c = 0; c < D; ++c) {
+            if constexpr (Mixed) std::swap(p.u[c], p.un[c]);
+            else std::swap(p.x[c], p.xn[c]);
+          }
         } else {
 #pragma omp for schedule(static)
-          for (int64_t i = 0; i < n; ++i) fused_particle_body<D, W, StepEnd::final_only>(p, i);
+          for (int64_t i = 0; i < n; ++i) fused_particle_body<D, W, StepEnd::final_only, Mixed>(p, i);
         }
       }
-      if (p.x[0] != shared.x[0]) {
+      if constexpr (Mixed) {
+#pragma omp for schedule(static)
+        for (int64_t i = 0; i < n; ++i) fold_out_body(p, i, nsteps - 1);
+      } else if (p.x[0] != shared.x[0]) {
 #pragma omp for schedule(static)
         for (int64_t i = 0; i < n; ++i)
           for (int c = 0; c < D; ++c) shared.x[c][i] = p.x[c][i];
@@ -253,7 +280,8 @@ class CpuBackend final : public Backend {
 
   template <int D, int W>
   void run_steps_w(const KernelData<D>& shared, int64_t nsteps) {
-    if (fused_) return run_fused_steps<D, W>(shared, nsteps);
+    if (fused_ && mixed_) return run_fused_steps<D, W, true>(shared, nsteps);
+    if (fused_) return run_fused_steps<D, W, false>(shared, nsteps);
     const int64_t n = shared.n, m = shared.m;
 #pragma omp parallel num_threads(threads_)
     {
@@ -306,7 +334,9 @@ class CpuBackend final : public Backend {
   StepChoice step_;
   FlatModel model_;
   RunParams params_;
+  bool mixed_;
   std::array<std::vector<real>, 3> x_, v_, f_, fs_, xn_;
+  std::array<std::vector<float>, 3> xr_, u_, un_, vm_;  // mixed precision only
   bool forces_valid_ = false;
   bool fused_ = false;
   SlotModel slots_;
@@ -314,8 +344,8 @@ class CpuBackend final : public Backend {
 
 }  // namespace
 
-std::unique_ptr<Backend> make_cpu_backend(int threads, StepChoice step) {
-  return std::make_unique<CpuBackend>(threads, step);
+std::unique_ptr<Backend> make_cpu_backend(int threads, StepChoice step, Precision precision) {
+  return std::make_unique<CpuBackend>(threads, step, precision);
 }
 
 }  // namespace culsm

@@ -6,6 +6,8 @@ namespace culsm {
 
 bool cuda_compiled() { return false; }
 int cuda_device_count() { return 0; }
-std::unique_ptr<Backend> make_cuda_backend(StepChoice) { throw Error(kExitUsage, "this culsm was built without CUDA"); }
+std::unique_ptr<Backend> make_cuda_backend(StepChoice, Precision) {
+  throw Error(kExitUsage, "this culsm was built without CUDA");
+}
 
 }  // namespace culsm

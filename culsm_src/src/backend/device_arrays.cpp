@@ -1,6 +1,8 @@
 #include "backend/device_arrays.hpp"
 
 #include <algorithm>
+#include <array>
+#include <map>
 #include <cmath>
 #include <cstdlib>
 #include <numeric>
@@ -68,10 +70,14 @@ void slice_types(const std::vector<std::array<real, 3>>& reaction, const std::ve
   }
 }
 
+const char* const kMixedNeedsFused =
+    "--precision mixed runs on the fused step, which this scene cannot use (a spring type whose "
+    "springs differ in K or R0, more than 127 distinct (K, R0, RC), or springs more than 8.4M particle "
+    "indices apart); run it in float64";
+
 bool build_slot_model(const FlatModel& model, SlotModel& out) {
   int32_t ntypes = 0;
   for (const int32_t t : model.stype) ntypes = std::max(ntypes, t);
-  if (ntypes > kSlotTypeMask) return false;
   std::vector<real> k(ntypes + 1, 0), r0(ntypes + 1, 0), code(ntypes + 1, 0);
   std::vector<bool> seen(ntypes + 1, false);
   for (int64_t s = 0; s < model.m; ++s) {
@@ -88,8 +94,26 @@ bool build_slot_model(const FlatModel& model, SlotModel& out) {
       code[t] = live;
     }
   }
+  // Spring types with the same K, R0 and code share one entry: a packed ensemble of scenes of
+  // one material has each scene's types again (app/ensemble.cpp), but needs only one table.
+  std::map<std::array<real, 3>, int32_t> sets{{{0, 0, 0}, 0}};  // entry 0: the padding type
+  std::vector<int32_t> set_of(ntypes + 1, 0);
+  for (int32_t t = 1; t <= ntypes; ++t) {
+    if (!seen[t]) continue;
+    const std::array<real, 3> params{k[t], r0[t], code[t]};
+    set_of[t] = sets.emplace(params, static_cast<int32_t>(sets.size())).first->second;
+  }
+  if (sets.size() - 1 > static_cast<size_t>(kSlotTypeMask)) return false;
   for (int64_t s = 0; s < model.m; ++s)
     if (std::abs(int64_t{model.sj[s]} - model.si[s]) > kSlotMaxOffset) return false;
+  out.type_k.assign(sets.size(), 0);
+  out.type_r0.assign(sets.size(), 0);
+  out.type_code.assign(sets.size(), 0);
+  for (const auto& [params, index] : sets) {
+    out.type_k[index] = params[0];
+    out.type_r0[index] = params[1];
+    out.type_code[index] = params[2];
+  }
   const int64_t n = model.n, width = model.adj.width;
   out.word.assign(static_cast<size_t>(width * n), slot_word(0, 0, false));
   out.first_slot.assign(static_cast<size_t>(model.m), 0);
@@ -99,12 +123,9 @@ bool build_slot_model(const FlatModel& model, SlotModel& out) {
       const int32_t e = model.adj.entry[at], s = e >> 1;
       if (s == model.m) continue;  // padding
       const int32_t j = (e & 1) ? model.si[s] : model.sj[s];
-      out.word[at] = slot_word(j - i, model.stype[s], model.code[s] == 0);
+      out.word[at] = slot_word(j - i, set_of[model.stype[s]], model.code[s] == 0);
       if ((e & 1) == 0) out.first_slot[s] = static_cast<int32_t>(at);
     }
-  out.type_k = std::move(k);
-  out.type_r0 = std::move(r0);
-  out.type_code = std::move(code);
   return true;
 }
 

@@ -50,19 +50,21 @@ void slice_types(const std::vector<std::array<real, 3>>& reaction, const std::ve
 
 // The fused step's view of the springs (kernel_data.hpp, fused_particle_body): per adjacency slot
 // one word holding the neighbour's index offset, the spring type and a broken flag (slot_word),
-// and per spring type K, R0 and the cutoff code. Both ends of a spring hold their own flag and set
+// and per parameter set (spring types with equal K, R0 and cutoff code share one) those three. Both ends of a spring hold their own flag and set
 // it in the same step, because they evaluate the same r^2 from the same positions. Per slot that
 // is 4 bytes instead of 32 (entry, other end, K, R0, code), which is what makes one pass over
 // memory per step pay. Possible when every spring of a type has the type's K, R0 and RC (not
-// lecs, whose R0 is per spring), there are at most kSlotTypeMask spring types, and every spring
+// lecs, whose R0 is per spring), there are at most kSlotTypeMask parameter sets, and every spring
 // joins particles less than kSlotMaxOffset (8.4M) apart in index order (any spatially ordered
 // input); build_slot_model returns false otherwise and the backend keeps the two-pass step.
 struct SlotModel {
   std::vector<int32_t> word;   // width * n, slot-major; padding: offset 0, type 0 (never engaged)
-  std::vector<real> type_k, type_r0, type_code;  // per spring type; type 0 is the padding type
+  std::vector<real> type_k, type_r0, type_code;  // per parameter set; set 0 is the padding type
   std::vector<int32_t> first_slot;  // m: the flat slot index (slot * n + i) of each spring's first end
 };
 bool build_slot_model(const FlatModel& model, SlotModel& out);
+// Why a backend refuses --precision mixed for a scene build_slot_model rejects.
+extern const char* const kMixedNeedsFused;
 
 // half_dt_over_m depends on dt, so it is filled at run setup.
 void set_time_step(FlatModel& model, real dt);

@@ -22,7 +22,8 @@
 // same bits as the two-pass step and moves
 //   n (8 D x read + 8 D x' write + 16 D v + 4 type) + n W 4 (slot word: neighbour, type, flag)
 // (plus neighbour positions, mostly cache hits): 92 B per particle-step in 2D with W = 6, against
-// ~330.
+// ~330. Mixed precision (xr, u, un, vm below) stores 4-byte positions and velocities:
+//   n (4 D xr + 4 D u read + 4 D u' write + 8 D v32 + 4 type) + n W 4: 68 B in 2D with W = 6.
 // The CUDA backend runs it by default where every spring of a type shares K, R0 and RC
 // (SlotModel); `--step` chooses.
 #pragma once
@@ -37,9 +38,9 @@
 
 namespace culsm {
 
-// Slot word (SlotModel), one int32 per adjacency slot of the fused step: the spring type in bits
-// 0-6, the broken flag in bit 7, and the neighbour as the signed index offset j - i in bits 8-31,
-// so a slot costs 4 bytes of the step's traffic instead of 8 for a separate neighbour index.
+// Slot word (SlotModel), one int32 per adjacency slot of the fused step: the spring's parameter
+// set in bits 0-6, the broken flag in bit 7, and the neighbour as the signed index offset j - i in
+// bits 8-31, so a slot costs 4 bytes of the step's traffic instead of 8 for a separate index.
 constexpr int kSlotTypeBits = 7;
 constexpr int32_t kSlotTypeMask = (int32_t(1) << kSlotTypeBits) - 1;
 constexpr int32_t kSlotBroken = int32_t(1) << kSlotTypeBits;
@@ -84,6 +85,15 @@ struct KernelData {
   const real* type_code = nullptr;
   const int32_t* first_slot = nullptr;
   real* xn[D] = {};
+  // Mixed precision (--precision mixed, fused step only): inside a batch a position is xr + u, a
+  // float32 reference plus a float32 displacement that also carries the reference's rounding
+  // (fold_in_body), so their sum is the float64 position to ~1e-7 of |u|, not of |x|; velocities
+  // are float32; all arithmetic stays float64. u ping-pongs with un as x with xn.
+  float* xr[D] = {};
+  float* u[D] = {};
+  float* un[D] = {};
+  float* vm[D] = {};
+  int64_t drift = 0;  // mixed: drifts of the batch before this step's (fold_out_body)
   real dt = 0;
   real damping = 0;
   real runaway_v2 = INFINITY;  // squared speed that flags a blow-up (FlatModel::runaway_v2)
@@ -133,26 +143,30 @@ enum class StepEnd { final_only, fused_next_initial };
 // The rest of a step once particle i's spring force is known: damping, final half kick and, for
 // fused_next_initial, the next initial half kick and drift into `xout` (p.x in place for the
 // two-pass step, p.xn for the fused one).
-template <int D, StepEnd End>
+template <int D, StepEnd End, bool Mixed = false>
 CULSM_HD void finish_particle(const KernelData<D>& p, int64_t i, const real force[D], real* const* xout) {
   const int32_t t = p.type[i];
   const real h = p.half_dt_over_m[t];
   const int32_t mask = p.fixed_mask[t];
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) {
-    real vc = p.v[c][i];
+    real vc = Mixed ? real(p.vm[c][i]) : p.v[c][i];
     const real fc = force[c] + damping_force(p.damping, vc);
     const bool fixed = (mask >> c) & 1u;
     const real vfix = p.v_fixed[3 * t + c];
     final_integrate(vc, fc, h, fixed, vfix);
     if constexpr (End == StepEnd::fused_next_initial) {
-      real xc = p.x[c][i];
+      real xc = Mixed ? real(p.u[c][i]) : p.x[c][i];  // x += dt v moves the displacement alike
       initial_integrate(xc, vc, fc, h, p.dt, fixed, vfix);
-      xout[c][i] = xc;
+      if (Mixed && fixed)  // from the batch's first position, not accumulated (fold_out_body)
+        xc = (p.x[c][i] - real(p.xr[c][i])) + real(p.drift + 1) * (p.dt * vfix);
+      if constexpr (Mixed) p.un[c][i] = static_cast<float>(xc);
+      else xout[c][i] = xc;
     } else {
       p.f[c][i] = fc;
     }
-    p.v[c][i] = vc;
+    if constexpr (Mixed) p.vm[c][i] = static_cast<float>(vc);
+    else p.v[c][i] = vc;
   }
 }
 
@@ -170,13 +184,24 @@ CULSM_HD void particle_body(const KernelData<D>& p, int64_t i) {
 // last. A loop that loads, computes and (rarely) stores slot by slot would have to wait for
 // each slot's loads in turn, since a store to p.word may alias the next slot's loads: on a GPU
 // that chain of dependent memory latencies, not bandwidth, bounds the step.
-template <int D, int W>
+// Component c of x_j - x_i. Mixed: the float32 parts are exact in float64 and so are their
+// differences, so the result is rounded once, as in float64.
+template <int D, bool Mixed>
+CULSM_HD real separation(const KernelData<D>& p, int c, int64_t j, real xi, real ui) {
+  if constexpr (Mixed) return (real(p.xr[c][j]) - xi) + (real(p.u[c][j]) - ui);
+  else return p.x[c][j] - xi;
+}
+
+template <int D, int W, bool Mixed = false>
 CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) {
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) out[c] = 0;
-  real xi[D];
+  real xi[D], ui[D];
   CULSM_UNROLL
-  for (int c = 0; c < D; ++c) xi[c] = p.x[c][i];
+  for (int c = 0; c < D; ++c) {
+    xi[c] = Mixed ? real(p.xr[c][i]) : p.x[c][i];
+    ui[c] = Mixed ? real(p.u[c][i]) : real(0);
+  }
   if constexpr (W > 0) {
     int32_t w[W];
     CULSM_UNROLL
@@ -186,7 +211,7 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) 
     for (int slot = 0; slot < W; ++slot) {
       const int64_t j = slot_neighbour(i, w[slot]);
       CULSM_UNROLL
-      for (int c = 0; c < D; ++c) d[slot][c] = p.x[c][j] - xi[c];
+      for (int c = 0; c < D; ++c) d[slot][c] = separation<D, Mixed>(p, c, j, xi[c], ui[c]);
     }
     uint32_t breaks = 0;
     CULSM_UNROLL
@@ -217,7 +242,7 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) 
       real r2 = 0;
       CULSM_UNROLL
       for (int c = 0; c < D; ++c) {
-        d[c] = p.x[c][j] - xi[c];
+        d[c] = separation<D, Mixed>(p, c, j, xi[c], ui[c]);
         r2 += d[c] * d[c];
       }
       const real fac = spring_force_factor(p.type_k[t], p.type_r0[t], code, r2);
@@ -228,11 +253,53 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) 
   }
 }
 
-template <int D, int W, StepEnd End>
+template <int D, int W, StepEnd End, bool Mixed = false>
 CULSM_HD void fused_particle_body(const KernelData<D>& p, int64_t i) {
   real force[D];
-  gather_slot_force<D, W>(p, i, force);
-  finish_particle<D, End>(p, i, force, p.xn);
+  gather_slot_force<D, W, Mixed>(p, i, force);
+  finish_particle<D, End, Mixed>(p, i, force, p.xn);
+}
+
+// Longest mixed batch: the reference is re-taken at least this often (see fold_in_body).
+constexpr int64_t kMixedMaxBatch = 1000;
+
+// Mixed batches start and end in float64 (x, v, f), so everything outside a batch (observers,
+// output, checkpoints, the next load) sees one representation. The reference is re-taken every
+// batch, which keeps |u| to one batch's displacement (the backends cap the batch length).
+template <int D>
+CULSM_HD void fold_in_body(const KernelData<D>& p, int64_t i) {
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    const float xr = static_cast<float>(p.x[c][i]);
+    p.xr[c][i] = xr;
+    p.u[c][i] = static_cast<float>(p.x[c][i] - real(xr));  // the rounding, below 2^-24 |x|
+    p.vm[c][i] = static_cast<float>(p.v[c][i]);
+  }
+}
+
+// End of a mixed batch whose fused steps drifted `drifts` times. A prescribed component is
+// replayed in float64 from x, which still holds its position at the batch's first drift: its
+// float32 rounding, unlike a free particle's, is not pulled back by any spring and would add up
+// batch after batch into the loading itself (measured: 4e-6 of the clamp displacement after
+// 20k steps). So prescribed motion is bitwise the float64 step's at batch ends, and within a
+// batch it is rounded once from that position (finish_particle) rather than accumulated.
+template <int D>
+CULSM_HD void fold_out_body(const KernelData<D>& p, int64_t i, int64_t drifts) {
+  const int32_t t = p.type[i];
+  const int32_t mask = p.fixed_mask[t];
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    if ((mask >> c) & 1u) {
+      const real vfix = p.v_fixed[3 * t + c];
+      real xc = p.x[c][i];
+      for (int64_t k = 0; k < drifts; ++k) xc += p.dt * vfix;
+      p.x[c][i] = xc;
+      p.v[c][i] = vfix;
+    } else {
+      p.x[c][i] = real(p.xr[c][i]) + real(p.u[c][i]);
+      p.v[c][i] = real(p.vm[c][i]);
+    }
+  }
 }
 
 // Total force (springs + damping) at the current state without moving anything (run setup).

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <numeric>
+#include <optional>
 #include <unordered_map>
 
 #include "io/atomic_file.hpp"
@@ -15,8 +16,34 @@ namespace culsm {
 namespace {
 
 struct Line {
-  long number;
+  long number = 0;
   std::string text;
+};
+
+// The file one line at a time, so that the header is parsed and the scene's memory checked before
+// the bulk of the file is read (a file that declares 1e9 atoms is refused at its header, without
+// first reading gigabytes of text into memory).
+class LineReader {
+ public:
+  explicit LineReader(std::istream& in) : in_(in) {}
+  // The next line; false at the end of the file.
+  bool next(Line& out) {
+    if (held_) {
+      out = std::move(*held_);
+      held_.reset();
+      return true;
+    }
+    if (!std::getline(in_, out.text)) return false;
+    out.number = ++count_;
+    return true;
+  }
+  void put_back(Line line) { held_ = std::move(line); }
+  long count() const { return count_; }  // lines read so far
+
+ private:
+  std::istream& in_;
+  long count_ = 0;
+  std::optional<Line> held_;
 };
 
 struct Header {
@@ -86,23 +113,23 @@ void parse_header_line(const std::vector<std::string>& tok, const Where& at, Hea
 System read_data_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open data file");
-  std::vector<Line> lines;
-  {
-    std::string s;
-    long no = 0;
-    while (std::getline(in, s)) lines.push_back({++no, s});
-  }
-  if (lines.empty()) throw InputError(path + ":1: empty data file");
+  LineReader reader(in);
+  Line line;
+  if (!reader.next(line)) throw InputError(path + ":1: empty data file");  // line 1 is the title
 
   Header h;
-  size_t li = 1;  // line 1 is the title
-  for (; li < lines.size(); ++li) {
-    const auto tok = tokenize(lines[li].text);
+  long header_end_line = 0;
+  while (reader.next(line)) {
+    const auto tok = tokenize(line.text);
     if (tok.empty()) continue;
-    if (is_section_keyword(tok)) break;
-    parse_header_line(tok, {path, lines[li].number}, h);
+    if (is_section_keyword(tok)) {
+      header_end_line = line.number;
+      reader.put_back(std::move(line));
+      break;
+    }
+    parse_header_line(tok, {path, line.number}, h);
   }
-  const Where header_end{path, li < lines.size() ? lines[li].number : static_cast<long>(lines.size())};
+  const Where header_end{path, header_end_line > 0 ? header_end_line : reader.count()};
   if (h.natoms < 0) fail(header_end, "header has no 'atoms' count");
   if (h.natoms == 0) fail(header_end, "data file has no atoms");
   if (h.ntypes <= 0) fail(header_end, "header has no positive 'atom types' count");
@@ -127,14 +154,13 @@ System read_data_file(const std::string& path) {
   std::vector<long> bond_lines, atom_lines, vel_lines;
   bool seen[4] = {false, false, false, false};
 
-  while (li < lines.size()) {
-    const auto tok = tokenize(lines[li].text);
-    const Where at{path, lines[li].number};
-    if (tok.empty()) { ++li; continue; }
+  while (reader.next(line)) {
+    const auto tok = tokenize(line.text);
+    const Where at{path, line.number};
+    if (tok.empty()) continue;
     const Section sec = section_of(tok);
     if (sec == Section::unknown) fail(at, "unknown or unsupported section '" + tok[0] + "'");
-    const std::string style = comment_of(lines[li].text);
-    ++li;
+    const std::string style = comment_of(line.text);
     int64_t count = 0;
     switch (sec) {
       case Section::masses: count = h.ntypes; break;
@@ -157,12 +183,11 @@ System read_data_file(const std::string& path) {
       else if (!style.empty()) fail(at, "atom style '" + style + "' is not supported (bond or atomic)");
     }
     while (got < count) {
-      if (li >= lines.size()) fail({path, static_cast<long>(lines.size())},
-                                   "section '" + tok[0] + "' ends after " + std::to_string(got) + " of " +
-                                       std::to_string(count) + " lines");
-      const auto row = tokenize(lines[li].text);
-      const Where rw{path, lines[li].number};
-      ++li;
+      if (!reader.next(line))
+        fail({path, reader.count()}, "section '" + tok[0] + "' ends after " + std::to_string(got) + " of " +
+                                         std::to_string(count) + " lines");
+      const auto row = tokenize(line.text);
+      const Where rw{path, line.number};
       if (row.empty()) continue;
       if (is_section_keyword(row))
         fail(rw, "section '" + tok[0] + "' has " + std::to_string(got) + " lines, header says " + std::to_string(count));
@@ -220,9 +245,9 @@ System read_data_file(const std::string& path) {
       }
     }
   }
-  if (!seen[static_cast<int>(Section::atoms)]) fail({path, static_cast<long>(lines.size())}, "no 'Atoms' section");
+  if (!seen[static_cast<int>(Section::atoms)]) fail({path, reader.count()}, "no 'Atoms' section");
   if (h.nbonds > 0 && !seen[static_cast<int>(Section::bonds)])
-    fail({path, static_cast<long>(lines.size())}, "header declares bonds but there is no 'Bonds' section");
+    fail({path, reader.count()}, "header declares bonds but there is no 'Bonds' section");
 
   // Sort particles by id; ids need not be contiguous but must be unique.
   const size_t n = ids.size();
@@ -281,10 +306,20 @@ System read_data_file(const std::string& path) {
   return sys;
 }
 
+namespace {
+
+// Every spring but those broken for good. A spring of a type without a `bond` definition has no
+// state yet (its cutoff code is still 0, which would read as broken) and is written.
+bool written(const System& sys, int64_t s) {
+  return !sys.stypes[sys.stype[s]].defined || !is_broken_for_good(sys.cutoff_code[s]);
+}
+
+}  // namespace
+
 void write_data_file(const System& sys, const std::string& path, const std::string& title) {
   AtomicFile os(path);
   int64_t intact = 0;
-  for (int64_t s = 0; s < sys.m(); ++s) intact += !is_broken_for_good(sys.cutoff_code[s]) ? 1 : 0;
+  for (int64_t s = 0; s < sys.m(); ++s) intact += written(sys, s) ? 1 : 0;
   os << title << "\n\n"
      << sys.n() << " atoms\n"
      << intact << " bonds\n"
@@ -305,7 +340,7 @@ void write_data_file(const System& sys, const std::string& path, const std::stri
     os << "\nBonds\n\n";
     int64_t b = 0;
     for (int64_t s = 0; s < sys.m(); ++s)
-      if (!is_broken_for_good(sys.cutoff_code[s]))
+      if (written(sys, s))
         os << ++b << ' ' << sys.stype[s] << ' ' << sys.id[sys.si[s]] << ' ' << sys.id[sys.sj[s]] << '\n';
   }
   os.commit();

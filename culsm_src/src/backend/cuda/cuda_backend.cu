@@ -46,10 +46,22 @@ __global__ void particle_kernel(KernelData<D> p) {
   if (i < p.n) particle_body<D, W, End>(p, i);
 }
 
-template <int D, int W, StepEnd End>
+template <int D, int W, StepEnd End, bool Mixed>
 __global__ void fused_kernel(KernelData<D> p) {
   const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
-  if (i < p.n) fused_particle_body<D, W, End>(p, i);
+  if (i < p.n) fused_particle_body<D, W, End, Mixed>(p, i);
+}
+
+template <int D>
+__global__ void fold_in_kernel(KernelData<D> p) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i < p.n) fold_in_body(p, i);
+}
+
+template <int D>
+__global__ void fold_out_kernel(KernelData<D> p, int64_t drifts) {
+  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  if (i < p.n) fold_out_body(p, i, drifts);
 }
 
 template <int D>
@@ -222,7 +234,7 @@ class EventCopy final : public PendingCopy {
 
 class CudaBackend final : public Backend {
  public:
-  explicit CudaBackend(StepChoice step) : step_(step) {
+  CudaBackend(StepChoice step, Precision precision) : step_(step), mixed_(precision == Precision::mixed) {
     CULSM_CUDA_CHECK(cudaGetDevice(&device_));
     cudaDeviceProp prop{};
     CULSM_CUDA_CHECK(cudaGetDeviceProperties(&prop, device_));
@@ -247,6 +259,7 @@ class CudaBackend final : public Backend {
     model_ = flatten(sys);
     // The fused step moves about a third of the bytes; it needs per-type spring parameters.
     fused_ = step_ != StepChoice::two_pass && build_slot_model(model_, slots_);
+    if (mixed_ && !fused_) throw Error(kExitUsage, kMixedNeedsFused);
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -254,7 +267,8 @@ class CudaBackend final : public Backend {
       v_[c].upload(sys.v[c], stream_);
       f_[c].upload(sys.f[c], stream_);
       fs_[c].resize(fused_ ? 0 : m1);  // per-spring forces: two-pass step only
-      xn_[c].resize(fused_ ? n : 0);   // second position buffer: fused step only
+      xn_[c].resize(fused_ && !mixed_ ? n : 0);  // second position buffer: fused float64 step only
+      for (auto* b : {&xr_[c], &u_[c], &un_[c], &vm_[c]}) b->resize(mixed_ ? n : 0);
     }
     type_.upload(model_.type, stream_);
     mass_.upload(model_.mass, stream_);
@@ -308,8 +322,10 @@ class CudaBackend final : public Backend {
   }
 
   void advance(int64_t nsteps) override {
+    // Mixed: also a new reference every kMixedMaxBatch steps (kernel_data.hpp, fold_in_body).
+    const int64_t longest = mixed_ ? std::min(kMaxGraphSteps, kMixedMaxBatch) : kMaxGraphSteps;
     while (nsteps > 0) {
-      const int64_t batch = std::min(nsteps, kMaxGraphSteps);
+      const int64_t batch = std::min(nsteps, longest);
       CULSM_CUDA_CHECK(cudaGraphLaunch(graph_for(batch), stream_));
       nsteps -= batch;
     }
@@ -461,6 +477,13 @@ class CudaBackend final : public Backend {
       p.first_slot = first_slot_.get();
       for (int c = 0; c < D; ++c) p.xn[c] = xn_[c].get();
     }
+    if (mixed_)
+      for (int c = 0; c < D; ++c) {
+        p.xr[c] = xr_[c].get();
+        p.u[c] = u_[c].get();
+        p.un[c] = un_[c].get();
+        p.vm[c] = vm_[c].get();
+      }
     return p;
   }
 
@@ -499,23 +522,31 @@ class CudaBackend final : public Backend {
 
 
   // One batch: initial half step, nsteps - 1 fused steps, a final step; captured once per length.
-  // Fused batch: one kernel per step, positions ping-pong between the two buffers.
-  template <int D, int W>
+  // Fused batch: one kernel per step, positions (mixed: displacements) ping-pong between the two
+  // buffers; a mixed batch folds into float64 at both ends.
+  template <int D, int W, bool Mixed>
   void enqueue_fused_batch(const KernelData<D>& home, int64_t nsteps) {
     KernelData<D> p = home;
     initial_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+    if (Mixed) fold_in_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
     for (int64_t s = 0; s + 1 < nsteps; ++s) {
-      fused_kernel<D, W, StepEnd::fused_next_initial><<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
-      for (int c = 0; c < D; ++c) std::swap(p.x[c], p.xn[c]);
+      p.drift = s;
+      fused_kernel<D, W, StepEnd::fused_next_initial, Mixed><<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+      for (int c = 0; c < D; ++c) {
+        if (Mixed) std::swap(p.u[c], p.un[c]);
+        else std::swap(p.x[c], p.xn[c]);
+      }
     }
-    fused_kernel<D, W, StepEnd::final_only><<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
-    if (p.x[0] != home.x[0]) copy_positions_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(home, p);
+    fused_kernel<D, W, StepEnd::final_only, Mixed><<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+    if (Mixed) fold_out_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p, nsteps - 1);
+    else if (p.x[0] != home.x[0]) copy_positions_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(home, p);
     if (p.m > 0) sync_code_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(home);
   }
 
   template <int D, int W>
   void enqueue_batch(const KernelData<D>& p, int64_t nsteps) {
-    if (fused_) return enqueue_fused_batch<D, W>(p, nsteps);
+    if (fused_ && mixed_) return enqueue_fused_batch<D, W, true>(p, nsteps);
+    if (fused_) return enqueue_fused_batch<D, W, false>(p, nsteps);
     initial_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
     for (int64_t s = 0; s < nsteps; ++s) {
       spring_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p);
@@ -564,7 +595,9 @@ class CudaBackend final : public Backend {
                                 + sizeof(int32_t)           // type
                                 + W * sizeof(int32_t)       // adjacency entries (observe, stress)
                                 + 6 * sizeof(real)          // stress output
-                                + (fused_ ? D * sizeof(real) + W * sizeof(int32_t) : 0);  // x', slot words
+                                + (fused_ ? W * sizeof(int32_t) : 0)               // slot words
+                                + (fused_ && !mixed_ ? D * sizeof(real) : 0)       // x'
+                                + (mixed_ ? 4 * D * sizeof(float) : 0);            // xr, u, u', v32
     const size_t per_spring = 2 * sizeof(int32_t) + 3 * sizeof(real)                // ends, K, R0, code
                               + (fused_ ? sizeof(int32_t) : D * sizeof(real));  // first slot | spring force
     const size_t reductions = ((2 * m + n) / kReduceBlock + 2) * (sizeof(real) + sizeof(BlockRange));
@@ -584,6 +617,7 @@ class CudaBackend final : public Backend {
   }
 
   StepChoice step_;
+  bool mixed_;
   int device_ = 0;
   std::string name_;
   size_t needed_bytes_ = 0, free_bytes_ = 0, total_bytes_ = 0;
@@ -592,6 +626,7 @@ class CudaBackend final : public Backend {
   RunParams params_;
   bool forces_valid_ = false;
   std::array<DeviceBuffer<real>, 3> x_, v_, f_, fs_, xn_;
+  std::array<DeviceBuffer<float>, 3> xr_, u_, un_, vm_;  // mixed precision only
   bool fused_ = false;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
@@ -621,6 +656,8 @@ int cuda_device_count() {
   return count;
 }
 
-std::unique_ptr<Backend> make_cuda_backend(StepChoice step) { return std::make_unique<CudaBackend>(step); }
+std::unique_ptr<Backend> make_cuda_backend(StepChoice step, Precision precision) {
+  return std::make_unique<CudaBackend>(step, precision);
+}
 
 }  // namespace culsm
