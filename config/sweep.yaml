@@ -33,7 +33,7 @@ sweep:
     ks: {path: springs.1.K, values: [1.0e-5, 1.0e-4]}
     seed: {path: generator.params.seed, values: [0, 1, 2]}
     dt: {path: dt, values: [1.0, 0.5]}
-    prec: {path: precision, values: [float64]}   # add mixed once the engine has --precision (issue 3)
+    prec: {path: precision, values: [float64, mixed]}   # culsm --precision (culsm_src/README.md)
 
 report:
   title: ImageMech sweep over area fraction, soft stiffness, seed and time step

@@ -68,18 +68,17 @@ def clamp_separation(data: LatticeData, left: Side, right: Side, axis: str = "x"
         raise ValueError(f"{data.source}: {exc}") from None
 
 
-def lattice_cross_section(data: LatticeData, axis: str = "x", row_spacing: float | None = None) -> float:
-    """Width normal to ``axis``: particle extent plus one row spacing (N rows x spacing).
+def lattice_cross_section(data: LatticeData, axis: str = "x", spacing: float | None = None,
+                          lattice: str = "triangular") -> float:
+    """Width normal to ``axis``: particle extent plus one row spacing (N rows x row spacing).
 
-    ``row_spacing`` defaults to the triangular lattice's (rows along x, as img2particle lays
-    them): sqrt(3)/2 x median spring length across x loading, the spring length itself across y
-    loading (the particles of a row are one spacing apart). Square lattices: pass the spacing.
+    Triangular lattices have their rows along x (as img2particle lays them): rows sqrt(3)/2 a
+    apart across x loading, particles a apart across y loading; square lattices a either way.
+    The lattice spacing a defaults to the median spring length.
     """
-    other = 1 if axis == "x" else 0
-    if row_spacing is None:
-        a = float(np.median(data.bond_lengths()))
-        row_spacing = 0.5 * np.sqrt(3.0) * a if axis == "x" else a
-    return float(np.ptp(data.x[:, other]) + row_spacing)
+    a = float(np.median(data.bond_lengths())) if spacing is None else float(spacing)
+    row_spacing = 0.5 * np.sqrt(3.0) * a if (lattice == "triangular" and axis == "x") else a
+    return float(np.ptp(data.x[:, 1 if axis == "x" else 0]) + row_spacing)
 
 
 def stress_strain_from_thermo(thermo: pd.DataFrame, left: Side, right: Side, *, length0: float,

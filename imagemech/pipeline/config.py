@@ -13,6 +13,9 @@ from __future__ import annotations
 import copy
 import itertools
 import math
+import re
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -47,6 +50,18 @@ def validate(cfg: dict[str, Any], schema: Path | str = SCHEMA) -> dict[str, Any]
     return cfg
 
 
+@contextmanager
+def in_files(paths: Sequence[str | Path]) -> Iterator[None]:
+    """A :class:`ConfigError` raised inside names the config file(s) first, as
+    ``config/sweep.yaml: sweep.grid.ks: ...`` (the Snakefile knows them; the checks do not)."""
+    try:
+        yield
+    except ConfigError as exc:
+        if not paths:
+            raise
+        raise ConfigError(f"{', '.join(str(p) for p in paths)}: {exc}") from None
+
+
 def key_path(parts: Any) -> str:
     """``('scenes', 'a', 'springs', 0, 'K')`` -> ``scenes.a.springs[0].K`` (``<config>`` if empty)."""
     out = ""
@@ -73,7 +88,7 @@ def set_path(tree: Any, dotted: str, value: Any, where: str) -> None:
     for depth, part in enumerate(parts):
         last = depth == len(parts) - 1
         if isinstance(node, list):
-            if not part.isdigit() or int(part) >= len(node):
+            if not _is_index(part) or int(part) >= len(node):
                 raise ConfigError(f"{where}: '{'.'.join(parts[:depth + 1])}' is not an item of a list of {len(node)}")
             key: Any = int(part)
         elif isinstance(node, dict):
@@ -92,6 +107,48 @@ def set_path(tree: Any, dotted: str, value: Any, where: str) -> None:
 class SweepPoint:
     scene: str
     values: dict[str, Any]  # axis label -> value
+
+
+def _is_index(part: str) -> bool:
+    """A list index in a dotted path: ASCII digits only (str.isdigit also takes '²', which int()
+    refuses; found by tests/pipeline/test_config_hypothesis.py)."""
+    return part.isascii() and part.isdigit()
+
+
+def _parts(dotted: str) -> tuple[str | int, ...]:
+    return tuple(int(p) if _is_index(p) else p for p in dotted.split("."))
+
+
+def _causes(axis: tuple[str | int, ...], at: tuple[str | int, ...], problem: str) -> bool:
+    """Setting key ``axis`` explains ``problem`` at key ``at``: it set that key or a section
+    holding it, or set a key right inside it that the problem names (an unknown key, one of two
+    alternatives)."""
+    if at[:len(axis)] == axis:
+        return True
+    return (len(axis) == len(at) + 1 and axis[:-1] == at
+            and re.search(rf"\b{re.escape(str(axis[-1]))}\b", problem) is not None)
+
+
+def _grid_error(exc: ConfigError, sweep: Mapping[str, Any], points: list[SweepPoint]) -> ConfigError:
+    """``exc`` about an expanded sweep scene (``scenes.NAME.KEY: problem``) named by the grid key
+    the user wrote: ``sweep.grid.LABEL: value V for PATH: [KEY: ]problem``; by ``sweep.base.KEY``
+    and the point's values when no axis sets KEY. Any other error is returned as it is."""
+    location, _, problem = str(exc).partition(": ")
+    for point in sorted(points, key=lambda p: -len(p.scene)):  # grid_a1_b2 prefixes grid_a1_b2.5
+        head = f"scenes.{point.scene}"
+        if location == head or location.startswith(head + "."):
+            break
+    else:
+        return exc
+    at = tuple(int(i) if i else k for i, k in re.findall(r"\[(\d+)\]|([^.\[\]]+)", location[len(head):]))
+    grid = sweep["grid"]
+    causes = [label for label in point.values if _causes(_parts(grid[label]["path"]), at, problem)]
+    if not causes:
+        values = ", ".join(f"{label}={value!r}" for label, value in point.values.items())
+        return ConfigError(f"{key_path(('sweep', 'base', *at))}: {problem} (at the grid point {values})")
+    label = causes[-1]  # axes are applied in grid order: the last one to set the key wins
+    inside = "" if at in ((), _parts(grid[label]["path"])) else f"{key_path(at)}: "
+    return ConfigError(f"sweep.grid.{label}: value {point.values[label]!r} for {grid[label]['path']}: {inside}{problem}")
 
 
 def expand_sweep(sweep: Mapping[str, Any]) -> tuple[dict[str, dict[str, Any]], list[SweepPoint]]:
@@ -189,8 +246,6 @@ def check(cfg: Mapping[str, Any], scenes: Mapping[str, Mapping[str, Any]]) -> No
             raise ConfigError(f"bench.scenes[{k}]: no scene {name!r}")
         if scenes[name]["kind"] != "lattice":
             raise ConfigError(f"bench.scenes[{k}]: {name!r} is not a lattice scene")
-    if cfg["sweep"] is not None and cfg["sweep"]["base"].get("kind") == "oscillator":
-        raise ConfigError("sweep.base: the sweep base must be a lattice scene")
 
 
 # --- plan ------------------------------------------------------------------------------------
@@ -257,8 +312,15 @@ def make_plan(cfg: dict[str, Any], gpu_present: bool = False) -> Plan:
         clash = sorted(set(swept) & set(scenes))
         if clash:
             raise ConfigError(f"sweep.name: sweep scene {clash[0]!r} has the name of a scene")
-        # the values put in by the grid are checked like any scene's
-        validate({"scenes": swept, "images": cfg["images"]})
+        if cfg["sweep"]["base"].get("kind") == "oscillator":
+            raise ConfigError("sweep.base: the sweep base must be a lattice scene")
+        # the values put in by the grid are checked like any scene's, and named by their grid key
+        try:
+            validate({"scenes": swept, "images": cfg["images"]})
+            for name, s in swept.items():
+                _check_lattice(name, s, cfg["images"])
+        except ConfigError as exc:
+            raise _grid_error(exc, cfg["sweep"], points) from None
         scenes.update(swept)
     check(cfg, scenes)
     lattice = tuple(n for n, s in scenes.items() if s["kind"] == "lattice")

@@ -50,13 +50,14 @@ def engine_supports_precision(binary: str) -> bool:
     return "--precision" in out.stdout + out.stderr
 
 
-def check_precision(binary: str, precision: str) -> None:
+def precision_args(binary: str, precision: str) -> list[str]:
+    """The engine arguments for ``precision`` (float64 needs none, so any build runs it)."""
     if precision == "float64":
-        return
+        return []
     if not engine_supports_precision(binary):
         raise RuntimeError(f"precision {precision!r}: this culsm build computes in float64 only "
                            "(it has no --precision option); use precision: float64")
-    raise RuntimeError(f"precision {precision!r}: imagemech.culsm.run_culsm cannot pass --precision yet")
+    return ["--precision", precision]
 
 
 def gpu_name() -> str | None:
@@ -74,7 +75,8 @@ def _write_json(path: str | Path, doc: dict[str, Any]) -> None:
     Path(path).write_text(json.dumps(doc, indent=2, default=str) + "\n", encoding="utf-8")
 
 
-def run_engine(scene, workdir: Path, *, binary: str, backend: str, threads: int | None, name: str):
+def run_engine(scene, workdir: Path, *, binary: str, backend: str, threads: int | None, name: str,
+               extra_args: tuple[str, ...] | list[str] = ()):
     """One CuLSM run of ``scene`` in ``workdir``; returns (CulsmRun, provenance fields, thermo)."""
     from imagemech.culsm import run_culsm
     from imagemech.io.thermo import read_culsm_thermo
@@ -84,7 +86,7 @@ def run_engine(scene, workdir: Path, *, binary: str, backend: str, threads: int 
     for d in scene.dumps:
         (workdir / d.pattern).parent.mkdir(parents=True, exist_ok=True)
     res = run_culsm(to_culsm_script(scene, header=name), workdir, backend=backend, threads=threads,
-                    binary=Path(binary))
+                    binary=Path(binary), extra_args=extra_args)
     thermo = read_culsm_thermo(workdir / scene.thermo_file) if scene.thermo_every else None
     prov = parse_provenance(thermo.attrs.get("provenance", "")) if thermo is not None else {}
     return res, prov, thermo
@@ -99,13 +101,13 @@ def culsm_step(scene_json: str, binary: str, thermo: str, final: str, dumps: str
     """
     from imagemech.culsm import culsm_version
 
-    check_precision(binary, precision)
+    args = precision_args(binary, precision)
     os.environ["OMP_NUM_THREADS"] = str(threads)
     scene = load_scene(scene_json)
     workdir = Path(thermo).parent
     Path(dumps).mkdir(parents=True, exist_ok=True)
     res, prov, th = run_engine(scene, workdir, binary=binary, backend=backend, threads=threads_requested,
-                               name=Path(scene_json).parent.name)
+                               name=Path(scene_json).parent.name, extra_args=args)
     if res.stderr.strip():
         log.info("culsm stderr:\n%s", res.stderr.strip())
     last = int(th["step"].iloc[-1]) if th is not None else scene.steps

@@ -18,9 +18,7 @@ import math
 from pathlib import Path
 from typing import Any, Mapping
 
-import numpy as np
-
-from imagemech.analysis.properties import gauge_length
+from imagemech.analysis.properties import gauge_length, lattice_cross_section
 from imagemech.pipeline.config import steps_of, strain_label, strain_per_step
 
 DUMP_PATTERN = "dumps/dump.%d"
@@ -59,17 +57,6 @@ def dump_columns(extra: list[str], fields: bool) -> tuple[str, ...]:
     return tuple(c for c in ALL_COLUMNS if c in wanted)
 
 
-def cross_section(x: np.ndarray, axis: int, spacing: float, lattice: str) -> float:
-    """Width normal to the axis: particle extent plus one row spacing (N rows x row spacing).
-
-    Triangular lattices have their rows along x (row spacing sqrt(3)/2 a across x loading, a
-    across y loading); square lattices a.
-    """
-    other = 1 - axis
-    row = spacing * (math.sqrt(3.0) / 2.0 if (lattice == "triangular" and axis == 0) else 1.0)
-    return float(np.ptp(x[:, other]) + row)
-
-
 def _spring_style(cfg_springs: list[Mapping[str, Any]], phases: list[int], shell: int) -> str:
     for sp in cfg_springs:
         if sorted(sp["phases"]) == sorted(phases) and sp["shell"] == shell:
@@ -104,7 +91,7 @@ def lattice_scene(name: str, cfg: Mapping[str, Any], data: str, springs: str,
     axis = "xy".index(axis_name)
     gauge = gauge_length(d.x, d.types, lower, upper, axis)
     spacing = float(cfg["lattice"]["spacing"])
-    width = cross_section(d.x, axis, spacing, cfg["lattice"]["kind"])
+    width = lattice_cross_section(d, axis_name, spacing, cfg["lattice"]["kind"])
     rate, per_step, steps = float(cfg["loading"]["strain_rate"]), strain_per_step(cfg), steps_of(cfg)
     v = rate * gauge / 2.0
     across = 0.0 if cfg["loading"]["transverse"] == "fixed" else None

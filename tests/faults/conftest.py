@@ -1,7 +1,7 @@
 """Fixtures of the fault tests, and the session's faults ledger.
 
 Tests anywhere in tests/ report what they tried with ``record_property("fault_tally", {...})``
-(faults_support.tally); at the end of the session the tallies go to the ledger file and, when the
+(fault_tally.tally); at the end of the session the tallies go to the ledger file and, when the
 session ran every category of docs/faults.md, the doc's table must equal the counts.
 """
 
@@ -14,17 +14,6 @@ import pytest
 
 from faults_support import PulledLattice, Reference, culsm, final_files, fresh_dir
 from faults_table import DOC, drift, ledger_path, merge, write_ledger
-
-from imagemech.culsm import CulsmNotFoundError, find_culsm
-
-
-@pytest.fixture(scope="session")
-def culsm_bin() -> Path:
-    """$CULSM_BIN, else build/bin/culsm. Missing is an error, not a skip: CI builds it first."""
-    try:
-        return find_culsm()
-    except CulsmNotFoundError as exc:
-        pytest.fail(str(exc))
 
 
 @pytest.fixture(scope="session")

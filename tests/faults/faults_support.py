@@ -1,9 +1,8 @@
 """Helpers of the fault tests: a lattice that breaks while it is pulled, culsm runs, and what an
 output folder holds (final files by content, and the temporaries a killed run leaves).
 
-Each test reports what it tried through pytest's ``record_property("fault_tally", ...)``
-(:func:`tally`); tests/faults/conftest.py gathers the tallies of the whole session into the table
-of docs/faults.md.
+Each test reports what it tried with :func:`fault_tally.tally`; tests/faults/conftest.py gathers
+the tallies of the whole session into the table of docs/faults.md.
 """
 
 from __future__ import annotations
@@ -28,16 +27,6 @@ TEMPORARY = re.compile(r"\.tmp-\d+-\d+(\.pub)?$")
 # Exit codes culsm documents (culsm_src/README.md); anything else (a signal, an abort) is a crash.
 DOCUMENTED_EXITS = frozenset(range(7))
 SANITIZER_MARKS = ("AddressSanitizer", "UndefinedBehaviorSanitizer", "runtime error:", "LeakSanitizer")
-
-RecordProperty = Callable[[str, object], None]
-
-
-def tally(record: RecordProperty, category: str, tried: str, cases: int, crashes: int = 0,
-          data_lost: int = 0, skipped: str | None = None) -> None:
-    """One row's worth of counts for the faults table (summed per category over the session)."""
-    record("fault_tally", {"category": category, "tried": tried, "cases": cases, "crashes": crashes,
-                           "data_lost": data_lost, "skipped": skipped})
-
 
 @dataclass(frozen=True)
 class PulledLattice:

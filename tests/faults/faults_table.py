@@ -1,6 +1,6 @@
 """The faults table of docs/faults.md, made from what the tests counted.
 
-Tests report ``fault_tally`` properties (faults_support.tally); at the end of a pytest session
+Tests report ``fault_tally`` properties (fault_tally.tally); at the end of a pytest session
 tests/faults/conftest.py writes them to the ledger (``build/faults-ledger.json``, or
 ``$IMAGEMECH_FAULTS_LEDGER``) and fails the session when a complete run's counts differ from the
 table in docs/faults.md. To refresh the table after changing a test::

@@ -11,8 +11,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from faults_support import (PulledLattice, RecordProperty, Reference, crashed, culsm, fresh_dir, own_files,
-                            start_culsm, tally, temporaries)
+from fault_tally import RecordProperty, tally
+from faults_support import (PulledLattice, Reference, crashed, culsm, fresh_dir, own_files, start_culsm,
+                            temporaries)
 
 ROUNDS = 4
 INPUTS = {"lattice.data", "other.data", "in.fresh", "in.other"}

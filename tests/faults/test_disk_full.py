@@ -14,8 +14,9 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from faults_support import (RecordProperty, Reference, crashed, culsm, file_size_limit, is_line_prefix, own_files,
-                            tally, temporaries)
+from fault_tally import RecordProperty, tally
+from faults_support import (Reference, crashed, culsm, file_size_limit, is_line_prefix, own_files,
+                            temporaries)
 
 INPUTS = {"lattice.data", "in.fresh", "in.thermo"}
 ERROR = re.compile(r"^culsm: error: (?P<path>\S+): (write failed|cannot create|cannot rename to final name): "

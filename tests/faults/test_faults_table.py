@@ -1,18 +1,42 @@
-"""The faults table's bookkeeping: tallies summed per category, skipped rows, and the drift check
-that keeps docs/faults.md equal to what the tests counted."""
+"""The faults table's bookkeeping: a property's tally (crashes apart from failures), tallies summed
+per category, skipped rows, and the drift check that keeps docs/faults.md equal to what the tests
+counted."""
 
 from __future__ import annotations
 
+import pytest
+
+from fault_tally import row, run_counted
 from faults_table import BEGIN, END, drift, merge, render, replace_table
 
 
 def tally(category: str, cases: int, skipped: str | None = None, lost: int = 0) -> dict[str, object]:
-    return {"category": category, "tried": f"{category} cases", "cases": cases, "crashes": 0, "data_lost": lost,
-            "skipped": skipped}
+    return row(category, f"{category} cases", cases, data_lost=lost, skipped=skipped)
 
 
 def doc_of(rows_text: str) -> str:
     return f"# Faults\n\n{BEGIN}\n{rows_text}{END}\n\nmore text\n"
+
+
+def test_a_property_is_tallied_whether_it_passes_fails_or_crashes() -> None:
+    recorded: list[tuple[str, object]] = []
+
+    def record(name: str, value: object) -> None:
+        recorded.append((name, value))
+
+    def fail() -> None:
+        raise AssertionError("a counterexample")
+
+    def crash() -> None:
+        raise KeyError("not an assertion")
+
+    run_counted(lambda: None, record, "c", "t", lambda: 3)
+    with pytest.raises(AssertionError):
+        run_counted(fail, record, "c", "t", lambda: 2)
+    with pytest.raises(KeyError):
+        run_counted(crash, record, "c", "t", lambda: 1)
+    assert recorded == [("fault_tally", row("c", "t", 3)), ("fault_tally", row("c", "t", 2)),
+                        ("fault_tally", row("c", "t", 1, crashes=1))]
 
 
 def test_tallies_of_a_category_are_summed_and_ordered() -> None:

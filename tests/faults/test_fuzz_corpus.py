@@ -9,7 +9,8 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from faults_support import REPO, RecordProperty, crashed, tally
+from fault_tally import RecordProperty, tally
+from faults_support import REPO, crashed
 
 TARGETS = ("fuzz_data_file", "fuzz_script")
 

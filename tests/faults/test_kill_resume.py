@@ -11,8 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
-from faults_support import (RecordProperty, Reference, checkpoints, crashed, is_line_prefix, own_files, start_culsm,
-                            tally, temporaries)
+from fault_tally import RecordProperty, tally
+from faults_support import (Reference, checkpoints, crashed, is_line_prefix, own_files, start_culsm,
+                            temporaries)
 
 SEEDS = range(6)
 KILLS_PER_SEED = 3

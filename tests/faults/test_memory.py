@@ -13,7 +13,8 @@ import time
 from pathlib import Path
 
 import pytest
-from faults_support import PulledLattice, RecordProperty, crashed, culsm, final_files, sanitized, tally
+from fault_tally import RecordProperty, tally
+from faults_support import PulledLattice, crashed, culsm, final_files, sanitized
 
 MIB = 1 << 20
 MESSAGE = re.compile(r"^culsm: error: (?P<what>.+) needs at least (?P<need>\d+) MiB of host memory, "

@@ -16,7 +16,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from faults_support import PulledLattice, RecordProperty, crashed, final_files, is_line_prefix, tally, temporaries
+from fault_tally import RecordProperty, tally
+from faults_support import PulledLattice, crashed, final_files, is_line_prefix, temporaries
 
 OUTPUTS = ("thermo", "dump", "restart", "write_data")
 NOBODY = 65534

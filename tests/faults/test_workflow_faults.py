@@ -19,7 +19,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-from faults_support import REPO, RecordProperty, tally
+from fault_tally import RecordProperty, tally
+from faults_support import REPO
 
 from imagemech.io.thermo import read_culsm_thermo
 

@@ -65,27 +65,27 @@ def test_timeout(tmp_path):
         run_culsm("", tmp_path / "w", binary=exe, timeout_s=0.2)
 
 
-def test_real_engine_reports_file_line_and_exit_code_2(tmp_path, culsm_binary, notched_data):
+def test_real_engine_reports_file_line_and_exit_code_2(tmp_path, culsm_bin, notched_data):
     script = f"read_data {notched_data}\nbond 1 leb 1.0 1.0 0.5\nrun 0.05 10\n"
     with pytest.raises(CulsmInputError) as err:
-        run_culsm(script, tmp_path, binary=culsm_binary)
+        run_culsm(script, tmp_path, binary=culsm_bin)
     assert err.value.exit_code == 2
     assert "in.culsm:2:" in str(err.value)
 
 
-def test_real_engine_missing_data_file_is_an_input_or_io_error(tmp_path, culsm_binary):
+def test_real_engine_missing_data_file_is_an_input_or_io_error(tmp_path, culsm_bin):
     with pytest.raises((CulsmInputError, CulsmIOError)) as err:
-        run_culsm("read_data nope.data\n", tmp_path, binary=culsm_binary)
+        run_culsm("read_data nope.data\n", tmp_path, binary=culsm_bin)
     assert "nope.data" in str(err.value)
     assert os.path.exists(tmp_path / "in.culsm")
 
 
-def test_run_culsm_verbose_passes_arguments_and_environment(tmp_path, culsm_binary, notched_data):
+def test_run_culsm_verbose_passes_arguments_and_environment(tmp_path, culsm_bin, notched_data):
     # quiet=False keeps the Loop time line; extra_args reach the engine; env replaces the environment.
     import os
 
     script = f"read_data {notched_data}\nbond 1 leb 1 1 1.5\nbond 2 leb 1 1 1.5\nbond 3 cut 1 1 1.5\nrun 0.05 5\n"
     env = dict(os.environ, OMP_NUM_THREADS="1")
-    res = run_culsm(script, tmp_path, binary=culsm_binary, quiet=False, extra_args=["--progress"], env=env)
+    res = run_culsm(script, tmp_path, binary=culsm_bin, quiet=False, extra_args=["--progress"], env=env)
     assert "Loop time of" in res.stdout
     assert "ETA" in res.stderr

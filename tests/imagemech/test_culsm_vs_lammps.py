@@ -39,9 +39,9 @@ def scene(notched_data):
 
 
 @pytest.fixture(scope="module")
-def culsm_run(scene, culsm_binary, tmp_path_factory):
+def culsm_run(scene, culsm_bin, tmp_path_factory):
     wd = tmp_path_factory.mktemp("culsm")
-    res = run_culsm_scene(scene, wd, binary=culsm_binary, threads=1)
+    res = run_culsm_scene(scene, wd, binary=culsm_bin, threads=1)
     return res.thermo, {f.step: f for f in read_dump_series(wd / "dump.%d.txt")}, wd
 
 
@@ -178,10 +178,10 @@ def test_bitwise_identical_on_one_rank_with_either_neighbour_setting(lammps_run,
         np.testing.assert_array_equal(a[1][s].values, b[1][s].values)
 
 
-def test_damped_run_agrees(tmp_path, notched_data, culsm_binary):
+def test_damped_run_agrees(tmp_path, notched_data, culsm_bin):
     scene = pull_scene(notched_data, speed=0.005, steps=800, every=100, damping=0.02,
                        columns=ALL_COLUMNS)
-    c = run_culsm_scene(scene, tmp_path / "c", binary=culsm_binary)
+    c = run_culsm_scene(scene, tmp_path / "c", binary=culsm_bin)
     l_ = run_lammps_scene(scene, tmp_path / "l")
     for q in ENERGIES + ("fx_3", "fx_4"):
         assert max_rel(c.thermo[q], l_.thermo[q]) < TOL, q
@@ -194,11 +194,11 @@ def test_damped_run_agrees(tmp_path, notched_data, culsm_binary):
             assert max_rel(a.array("sxx", "syy", "sxy"), b.array("sxx", "syy", "sxy")) < TOL
 
 
-def test_free_clamp_component_and_thermo_columns(tmp_path, notched_data, culsm_binary):
+def test_free_clamp_component_and_thermo_columns(tmp_path, notched_data, culsm_bin):
     """A clamp with a free y: CuLSM reports dx only; LAMMPS integrates y like fix nve."""
     base = pull_scene(notched_data, speed=0.004, steps=300, every=100, write_data=None)
     scene = dataclasses.replace(base, clamps=(Clamp(3, (-0.004, None, None)), Clamp(4, (0.004, 0.0, None))))
-    c = run_culsm_scene(scene, tmp_path / "c", binary=culsm_binary)
+    c = run_culsm_scene(scene, tmp_path / "c", binary=culsm_bin)
     l_ = run_lammps_scene(scene, tmp_path / "l")
     assert list(c.thermo.columns) == list(l_.thermo.columns)
     assert "dy_3" not in c.thermo.columns and "dy_4" in c.thermo.columns

@@ -7,6 +7,7 @@ import re
 import ase.io
 import numpy as np
 import pytest
+from input_errors import assert_input_error
 from lattice_builder import LatticeSpec, triangular_lattice
 
 from imagemech.io import InputFormatError, read_data, write_data
@@ -142,14 +143,7 @@ BAD = {
 
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_input_names_file_line_and_problem(tmp_path, case):
-    text, line, problem = BAD[case]
-    p = tmp_path / "bad.data"
-    p.write_text(text)
-    with pytest.raises(InputFormatError) as err:
-        read_data(p)
-    msg = str(err.value)
-    assert msg.startswith(f"{p}:{line}: "), msg
-    assert problem in msg and "\n" not in msg
+    assert_input_error(read_data, tmp_path / "bad.data", *BAD[case])
 
 
 def test_missing_file(tmp_path):

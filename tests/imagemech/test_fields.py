@@ -46,10 +46,10 @@ def _interior(X: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize("exx,eyy,exy", [(1e-5, 0.0, 0.0), (-4e-6, 7e-6, 0.0), (0.0, 0.0, 5e-6), (3e-6, -2e-6, 4e-6)])
-def test_interior_virial_is_the_continuum_stress(tmp_path, culsm_binary, exx, eyy, exy):
+def test_interior_virial_is_the_continuum_stress(tmp_path, culsm_bin, exx, eyy, exy):
     eps = np.array([[exx, exy], [exy, eyy]])
     d, X, scene = _strained(tmp_path, eps)
-    run_culsm_scene(scene, tmp_path, binary=culsm_binary)
+    run_culsm_scene(scene, tmp_path, binary=culsm_bin)
     (f,) = read_dump(tmp_path / "dump.0.txt")
     sig = LAM * np.trace(eps) * np.eye(2) + 2 * MU * eps
     S = f.array("sxx", "syy", "sxy") / triangular_atom_area(1.0)
@@ -81,10 +81,10 @@ def _springs(data):
     return dvec, fbond
 
 
-def test_kinetic_term_is_minus_m_v_v(tmp_path, culsm_binary):
+def test_kinetic_term_is_minus_m_v_v(tmp_path, culsm_bin):
     v = np.array([0.03, -0.02])
     d, X, scene = _strained(tmp_path, np.zeros((2, 2)), v=v)
-    run_culsm_scene(scene, tmp_path, binary=culsm_binary)
+    run_culsm_scene(scene, tmp_path, binary=culsm_bin)
     (f,) = read_dump(tmp_path / "dump.0.txt")
     m = 1.0
     # atol: the springs at rest still carry round-off forces (r = 1 +- 1 ulp), ~4e-16 of virial
@@ -92,10 +92,10 @@ def test_kinetic_term_is_minus_m_v_v(tmp_path, culsm_binary):
         np.testing.assert_allclose(f[col], want, rtol=0, atol=1e-14, err_msg=col)
 
 
-def test_grid_maps(tmp_path, culsm_binary):
+def test_grid_maps(tmp_path, culsm_bin):
     eps = np.array([[1e-5, 2e-6], [2e-6, -3e-6]])
     d, X, scene = _strained(tmp_path, eps)
-    run_culsm_scene(scene, tmp_path, binary=culsm_binary)
+    run_culsm_scene(scene, tmp_path, binary=culsm_bin)
     (f,) = read_dump(tmp_path / "dump.0.txt")
     ext = (X[:, 0].min() - 0.25, X[:, 0].max() + 0.25, X[:, 1].min() - 0.25, X[:, 1].max() + 0.25)
     # per-particle area: an interior bin's mean is the continuum stress

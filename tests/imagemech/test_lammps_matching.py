@@ -106,7 +106,7 @@ def _chain(tmp_path, k_style: str) -> tuple[Scene, object]:
 
 
 @pytest.mark.parametrize("style", ["leb", "lecs"])
-def test_two_springs_of_one_particle_breaking_in_one_step(tmp_path, style, culsm_binary):
+def test_two_springs_of_one_particle_breaking_in_one_step(tmp_path, style, culsm_bin):
     """The style-matching study of docs/lammps-matching.md on its smallest case.
 
     Grip - particle - grip pulled apart symmetrically: the middle particle's two springs pass RC
@@ -116,7 +116,7 @@ def test_two_springs_of_one_particle_breaking_in_one_step(tmp_path, style, culsm
     ref = run_reference(scene, data)
     assert ref.break_step[0] == ref.break_step[1] > 0
     n = int(ref.break_step[0])
-    cul = run_culsm_scene(scene, tmp_path / "culsm", binary=culsm_binary).thermo.set_index("step")
+    cul = run_culsm_scene(scene, tmp_path / "culsm", binary=culsm_bin).thermo.set_index("step")
     assert (cul.loc[n - 1, "broken"], cul.loc[n, "broken"]) == (0, 2)
     ke_end = cul.loc[scene.steps, "ke"]
     assert ke_end == pytest.approx(ref.thermo.set_index("step").loc[scene.steps, "ke"], rel=TOL)
@@ -140,12 +140,12 @@ def test_two_springs_of_one_particle_breaking_in_one_step(tmp_path, style, culsm
     assert out["bpm"][3] == pytest.approx(ke_end, rel=TOL)
 
 
-def test_bpm_also_breaks_compressed_springs(tmp_path, culsm_binary):
+def test_bpm_also_breaks_compressed_springs(tmp_path, culsm_bin):
     scene, data = _chain(tmp_path, "lecs")
     push = dataclasses.replace(scene, clamps=(Clamp(1, (0.02, 0.0, None)), Clamp(3, (-0.02, 0.0, None))))
     # CuLSM's rule: only r > RC breaks; the engine and the oracle keep both springs
     assert run_reference(push, data).broken.sum() == 0
-    assert run_culsm_scene(push, tmp_path / "culsm", binary=culsm_binary).thermo["broken"].max() == 0
+    assert run_culsm_scene(push, tmp_path / "culsm", binary=culsm_bin).thermo["broken"].max() == 0
     assert run_lammps_scene(push, tmp_path / "shiftcut", method="shiftcut+break").thermo["broken"].max() == 0
     res = run_lammps_scene(push, tmp_path / "bpm", method="bpm")
     assert res.thermo["broken"].iloc[-1] == 2  # |r - r0| / r0 > ecrit breaks in compression too

@@ -52,9 +52,9 @@ def homogeneous(tmp_path_factory):
     return d, scene
 
 
-def test_homogeneous_lattice_has_the_analytic_modulus(tmp_path, homogeneous, culsm_binary):
+def test_homogeneous_lattice_has_the_analytic_modulus(tmp_path, homogeneous, culsm_bin):
     d, scene = homogeneous
-    th = run_culsm_scene(scene, tmp_path / "culsm", binary=culsm_binary).thermo
+    th = run_culsm_scene(scene, tmp_path / "culsm", binary=culsm_bin).thermo
     left, right = (3, 5), (4, 6)  # the outer types gauge the strain
     L0 = clamp_separation(d, left, right)
     W = lattice_cross_section(d)
@@ -70,13 +70,13 @@ def test_homogeneous_lattice_has_the_analytic_modulus(tmp_path, homogeneous, cul
     np.testing.assert_allclose(lc.stress, curve.stress, rtol=0, atol=1e-9 * np.abs(curve.stress).max())
 
 
-def test_gripping_only_every_other_row_end_underestimates_E(tmp_path, homogeneous, culsm_binary):
+def test_gripping_only_every_other_row_end_underestimates_E(tmp_path, homogeneous, culsm_bin):
     """Why the affine grips: with one grip type per side, the unclamped row ends lack a
     horizontal spring, and that end compliance lowers the apparent modulus by ~1/L (here 6%)."""
     d, scene = homogeneous
     v = 1e-5 * 14.75
     s = dataclasses.replace(scene, clamps=(Clamp(3, (-v, None, None)), Clamp(4, (v, None, None))))
-    th = run_culsm_scene(s, tmp_path, binary=culsm_binary).thermo
+    th = run_culsm_scene(s, tmp_path, binary=culsm_bin).thermo
     curve = stress_strain_from_thermo(th, 3, 4, length0=clamp_separation(d, 3, 4), width=lattice_cross_section(d))
     E, _ = youngs_modulus(curve, (1e-3, 5e-3))
     assert E / E_ANALYTIC - 1 < -0.01

@@ -11,6 +11,7 @@ import ase.io
 import numpy as np
 import ovito.io as ovito_io
 import pytest
+from input_errors import assert_input_error
 from scenes import pull_scene
 
 from imagemech.culsm import run_culsm_scene
@@ -24,10 +25,10 @@ OVITO_NAMES = {"x": ("Position", 0), "y": ("Position", 1), "z": ("Position", 2),
 
 
 @pytest.fixture(scope="module")
-def runs(notched_data, culsm_binary, tmp_path_factory):
+def runs(notched_data, culsm_bin, tmp_path_factory):
     wd = tmp_path_factory.mktemp("readers")
     scene = pull_scene(notched_data, speed=0.01, steps=300, every=100)
-    run_culsm_scene(scene, wd / "culsm", binary=culsm_binary)
+    run_culsm_scene(scene, wd / "culsm", binary=culsm_bin)
     run_lammps_scene(scene, wd / "lammps")
     return {"culsm": wd / "culsm" / "dump.%d.txt", "lammps": wd / "lammps" / "dump.*.txt"}
 
@@ -119,13 +120,7 @@ def test_good_frame_is_sorted_by_id(tmp_path):
 
 @pytest.mark.parametrize("case", sorted(BAD_DUMPS))
 def test_bad_dumps_name_file_and_line(tmp_path, case):
-    text, line, problem = BAD_DUMPS[case]
-    p = tmp_path / "bad.dump"
-    p.write_text(text)
-    with pytest.raises(InputFormatError) as err:
-        read_dump(p)
-    msg = str(err.value)
-    assert msg.startswith(f"{p}:{line}: ") and problem in msg and "\n" not in msg, msg
+    assert_input_error(read_dump, tmp_path / "bad.dump", *BAD_DUMPS[case])
 
 
 def test_culsm_thermo_csv(runs, tmp_path):

@@ -92,10 +92,10 @@ def test_affine_deformation_matches_ovito_and_the_exact_green_strain(tmp_path, l
     assert np.abs(res.F - F_ov).max() < 1e-10
 
 
-def test_fractured_run_matches_ovito(tmp_path, notched_data, culsm_binary):
+def test_fractured_run_matches_ovito(tmp_path, notched_data, culsm_bin):
     scene = pull_scene(notched_data, speed=0.02, steps=1200, every=1200, columns=("id", "type", "x", "y", "z"),
                        write_data=None)
-    run_culsm_scene(scene, tmp_path, binary=culsm_binary)
+    run_culsm_scene(scene, tmp_path, binary=culsm_bin)
     ref, cur = read_dump(tmp_path / "dump.0.txt")[0], read_dump(tmp_path / "dump.1200.txt")[0]
     res = lagrangian_strain(ref.array("x", "y"), cur.array("x", "y"), CUTOFF)
     ids, E_ov, _ = ovito_strain(tmp_path / "dump.0.txt", tmp_path / "dump.1200.txt", CUTOFF)

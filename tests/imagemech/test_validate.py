@@ -16,7 +16,7 @@ TOL = 1e-9  # the engine agreement of test_culsm_vs_lammps.py
 
 
 @pytest.fixture(scope="module")
-def report(notched_data, culsm_binary, tmp_path_factory):
+def report(notched_data, culsm_bin, tmp_path_factory):
     # slow, damped pull (strain rate 1.4e-4 per time unit, ~1/25 of the wave transit rate):
     # a linear elastic part before the notch tip and the interfaces let go
     scene = pull_scene(notched_data, speed=0.002, steps=6000, every=200, damping=0.05)
@@ -70,7 +70,7 @@ def test_properties_of_both_engines(report):
     assert (rel < 1e-6).all(), rel
 
 
-def test_command_line(tmp_path, notched_data, culsm_binary, capsys):
+def test_command_line(tmp_path, notched_data, culsm_bin, capsys):
     cfg = {"data_file": str(notched_data), "dt": 0.05, "steps": 400, "thermo_every": 100,
            "springs": {1: {"style": "leb", "k": 1.0, "r0": 1.0, "rc": 1.02},
                        2: {"style": "lecs", "k": 0.5, "epsc": 0.03},

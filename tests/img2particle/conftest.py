@@ -1,28 +1,17 @@
-"""Shared fixtures: small images on disk, LAMMPS and culsm, a CLI runner."""
+"""Shared fixtures: small images on disk, LAMMPS, a CLI runner (culsm: tests/conftest.py)."""
 
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import cv2
 import pytest
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
+from i2p_support import disc_image
 
-# tests/conftest.py puts tests/ on sys.path, where this folder would pass for a namespace package
-# "img2particle" (the editable install's finder comes after the path finder). A path entry holding
-# the real, regular package wins over namespace portions, so put the repository root first.
-sys.path.insert(0, str(REPO_ROOT))
-if getattr(sys.modules.get("img2particle"), "__file__", "") is None:
-    del sys.modules["img2particle"]
-sys.path.insert(0, str(Path(__file__).parent))
-
-from i2p_support import disc_image  # noqa: E402
-
-from img2particle.cli import main  # noqa: E402
+from img2particle.cli import main
 
 
 @pytest.fixture(scope="session")
@@ -48,17 +37,6 @@ def make_lammps(lammps_module: Any) -> Iterator[Callable[[], Any]]:
     yield factory
     for lmp in instances:
         lmp.close()
-
-
-@pytest.fixture(scope="session")
-def culsm_binary() -> Path:
-    """The engine under test ($CULSM_BIN, else build/bin/culsm); missing is a failure: CI builds it."""
-    from imagemech.culsm import CulsmNotFoundError, find_culsm
-
-    try:
-        return find_culsm()
-    except CulsmNotFoundError as exc:
-        pytest.fail(str(exc))
 
 
 @pytest.fixture

@@ -174,7 +174,7 @@ def test_ovito(notched_model: RunResult) -> None:
     assert got == model_bonds(notched_model)
 
 
-def test_culsm_reads_the_model(notched_model: RunResult, culsm_binary: Path) -> None:
+def test_culsm_reads_the_model(notched_model: RunResult, culsm_bin: Path) -> None:
     """culsm reads the data file with the sidecar's spring parameters and writes it back unchanged."""
     m = notched_model.model
     sidecar = json.loads(Path(notched_model.outputs.springs).read_text())  # type: ignore[arg-type]
@@ -185,7 +185,7 @@ def test_culsm_reads_the_model(notched_model: RunResult, culsm_binary: Path) -> 
     lines += ["run 1 0", "write_data back.data"]
     folder = Path(notched_model.outputs.data).parent
     (folder / "in.culsm").write_text("\n".join(lines) + "\n")
-    proc = subprocess.run([str(culsm_binary), "--quiet", "in.culsm"], cwd=folder, capture_output=True, text=True, timeout=60)
+    proc = subprocess.run([str(culsm_bin), "--quiet", "in.culsm"], cwd=folder, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     back = read_data(folder / "back.data")
     assert back.counts["atoms"] == m.n_atoms and back.counts["bonds"] == m.n_bonds

@@ -27,6 +27,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fault_tally import run_counted
+
 from imagemech.io.datafile import read_data
 from img2particle.config import config_from_mapping
 from img2particle.errors import Img2ParticleError
@@ -120,9 +122,9 @@ def check_model(folder: Path, extent: tuple[float, float]) -> None:
     assert springs, "empty springs sidecar"
 
 
-def test_random_pictures_convert_or_fail_cleanly(tmp_path_factory: pytest.TempPathFactory, culsm_binary: Path,
+def test_random_pictures_convert_or_fail_cleanly(tmp_path_factory: pytest.TempPathFactory, culsm_bin: Path,
                                                  record_property) -> None:
-    examples, crashed = 0, 0
+    examples = 0
 
     @settings(max_examples=EXAMPLES, derandomize=True, database=None, deadline=None,
               suppress_health_check=[HealthCheck.too_slow])
@@ -150,23 +152,13 @@ def test_random_pictures_convert_or_fail_cleanly(tmp_path_factory: pytest.TempPa
             return
         assert outputs(folder) == {"model.data", "model.springs.json", "model.meta.json"}
         check_model(folder, extent)
-        assert engine_reads_back(culsm_binary, folder, read_data(folder / "model.data").nbondtypes) == ""
+        assert engine_reads_back(culsm_bin, folder, read_data(folder / "model.data").nbondtypes) == ""
         (folder / "again").mkdir()
         convert(folder / "again")
         for name in ("model.data", "model.springs.json"):
             assert (folder / "again" / name).read_bytes() == (folder / name).read_bytes().replace(
                 str(folder).encode(), str(folder / "again").encode()), name
 
-    try:
-        prop()
-    except AssertionError:
-        raise
-    except Exception:
-        crashed = 1
-        raise
-    finally:
-        record_property("fault_tally", {
-            "category": "property: img2particle", "cases": examples, "crashes": crashed, "data_lost": 0,
-            "skipped": None,
-            "tried": "random 8/16-bit pictures and parameters (valid or not) through the whole conversion: "
-                     "consistent files the engine reads back exactly, or one typed error and no files"})
+    run_counted(prop, record_property, "property: img2particle",
+                "random 8/16-bit pictures and parameters (valid or not) through the whole conversion: "
+                "consistent files the engine reads back exactly, or one typed error and no files", lambda: examples)

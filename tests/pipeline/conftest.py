@@ -2,9 +2,9 @@
 
 The full run (``default_run``) happens once, in a temporary folder, with the default config plus
 two overrides: the CPU backend, and ``engine.binary`` pointing at a private copy of the engine
-(``$CULSM_BIN`` or ``build/bin/culsm``, which CI builds before pytest), so the run neither
-rebuilds nor depends on a build folder that others may be changing. The build rule itself is
-covered by a dry run (``test_build_rule_without_binary``).
+(``culsm_bin``: ``$CULSM_BIN`` or ``build/bin/culsm``, which CI builds before pytest), so the run
+neither rebuilds nor depends on a build folder that others may be changing. The build rule itself
+is covered by a dry run (``test_build_rule_without_binary``).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from pipeline_support import CONFIGS, SmkResult, engine_binary, snakemake, write_config
+from pipeline_support import CONFIGS, SmkResult, snakemake, write_config
 
 
 @dataclass
@@ -27,10 +27,10 @@ class DefaultRun:
 
 
 @pytest.fixture(scope="session")
-def default_run(tmp_path_factory) -> DefaultRun:
+def default_run(culsm_bin: Path, tmp_path_factory) -> DefaultRun:
     work = tmp_path_factory.mktemp("default_run")
     binary = work / "culsm"
-    shutil.copy(engine_binary(), binary)  # fresh mtime, private to this session
+    shutil.copy(culsm_bin, binary)  # fresh mtime, private to this session
     cfg = write_config(work / "config.yaml", CONFIGS["config"], engine={"binary": str(binary), "backend": "cpu"})
     result = snakemake(["--configfile", str(cfg), "--cores", "2"], work)
     if result.returncode != 0:

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import pytest
 import yaml
 
 REPO = Path(__file__).resolve().parents[2]
@@ -32,14 +30,6 @@ def snakemake(args: list[str], cwd: Path, timeout: float = 900) -> SmkResult:
     proc = subprocess.run([exe, "-s", str(SNAKEFILE), *args], cwd=cwd, stdout=subprocess.PIPE,
                           stderr=subprocess.STDOUT, text=True, timeout=timeout, check=False)
     return SmkResult(proc.returncode, proc.stdout, time.perf_counter() - start)
-
-
-def engine_binary() -> Path:
-    env = os.environ.get("CULSM_BIN")
-    path = Path(env) if env else REPO / "build" / "bin" / "culsm"
-    if not (path.is_file() and os.access(path, os.X_OK)):
-        pytest.fail(f"culsm not found at {path}: build it first (make engine) or set CULSM_BIN")
-    return path
 
 
 def write_config(path: Path, base: Path, **overrides) -> Path:

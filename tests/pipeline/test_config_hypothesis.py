@@ -13,7 +13,7 @@ from __future__ import annotations
 import copy
 import itertools
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from typing import Any
 
 import pytest
@@ -21,6 +21,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fault_tally import run_counted
 from pipeline_support import CONFIGS
 from imagemech.pipeline import config as pc
 
@@ -91,31 +92,14 @@ def changed_configs(draw: st.DrawFn) -> tuple[dict[str, Any], str]:
 
 
 def names_a_key(message: str, cfg: dict[str, Any], changed: str) -> bool:
-    """The message's leading key path is one of the config's (after the change, with the sweep
-    expanded into its scenes), the changed key itself (a removed one), or <config>."""
+    """The message's leading key path is one of the config's as the user wrote it (after the
+    change; a sweep's grid key, never an expanded sweep scene), the changed key itself (a removed
+    one), or <config>."""
     head = message.split(": ", 1)[0]
-    known = {pc.key_path(p) for p in key_paths(cfg)} | {"<config>", changed.rsplit(" ", 1)[-1]}
-    if head not in known and cfg.get("sweep"):
-        # make_plan validates the expanded sweep scenes: the sweep expanded, and does again
-        known |= {pc.key_path(("scenes", *p)) for p in key_paths(pc.expand_sweep(cfg["sweep"])[0])}
-    return head in known
+    return head in {pc.key_path(p) for p in key_paths(cfg)} | {"<config>", changed.rsplit(" ", 1)[-1]}
 
 
-def run_counted(prop: Callable[[], None], record_property: Callable[[str, object], None], tried: str,
-                examples: Callable[[], int]) -> None:
-    """Runs the hypothesis property and reports, for the faults table, how many examples it
-    tried; an exception other than a failed assertion counts as a crash."""
-    crashed = 0
-    try:
-        prop()
-    except AssertionError:
-        raise
-    except Exception:
-        crashed = 1
-        raise
-    finally:
-        record_property("fault_tally", {"category": "property: config schema", "tried": tried,
-                                        "cases": examples(), "crashes": crashed, "data_lost": 0, "skipped": None})
+CATEGORY = "property: config schema"  # the row of the faults table
 
 
 def test_changed_configs_are_accepted_or_refused_naming_a_key(record_property) -> None:
@@ -136,8 +120,8 @@ def test_changed_configs_are_accepted_or_refused_naming_a_key(record_property) -
         else:
             assert plan.scenes  # accepted: a plan with scenes to run
 
-    run_counted(prop, record_property, "the shipped configs with one key replaced by a value of any type, removed, "
-                "or joined by an unknown key", lambda: examples)
+    run_counted(prop, record_property, CATEGORY, "the shipped configs with one key replaced by a value of any "
+                "type, removed, or joined by an unknown key", lambda: examples)
 
 
 AXES = {  # sweep axis label -> (path in the sweep base, valid values)
@@ -180,7 +164,7 @@ def test_sweep_grids_expand_to_one_scene_per_point(record_property) -> None:
                     node = node[int(part)] if isinstance(node, list) else node[part]
                 assert node == value
 
-    run_counted(prop, record_property, "random sweep grids (1-3 axes) over the sweep base", lambda: examples)
+    run_counted(prop, record_property, CATEGORY, "random sweep grids (1-3 axes) over the sweep base", lambda: examples)
 
 
 @pytest.mark.parametrize("name", sorted(BASES))

@@ -34,7 +34,7 @@ def test_the_three_configs_validate_and_plan():
     assert set(default.images) == {"bone_ct", "uniform"}
     paper = plans["paper"]
     assert len(paper.twins) == 7 and len(paper.lattice) == 7
-    assert len(plans["sweep"].sweep) == 3 * 2 * 3 * 2 * 1
+    assert len(plans["sweep"].sweep) == 3 * 2 * 3 * 2 * 2
 
 
 def test_defaults_are_filled_in(cfg):
@@ -92,7 +92,7 @@ def test_cross_key_errors_name_the_key(cfg, mutate, message):
 def test_sweep_expansion_names_and_values():
     c = pc.validate(load("sweep"))
     scenes, points = pc.expand_sweep(c["sweep"])
-    assert len(scenes) == 36
+    assert len(scenes) == 72
     name = "grid_af0.1_ks0.0001_seed2_dt0.5_precfloat64"
     assert name in scenes
     s = scenes[name]
@@ -118,8 +118,45 @@ def test_sweep_path_errors_name_the_axis():
 def test_sweep_values_are_validated():
     c = pc.validate(load("sweep"))
     c["sweep"]["grid"]["dt"]["values"] = [1.0, -1.0]
-    with pytest.raises(pc.ConfigError, match="dt"):
+    with pytest.raises(pc.ConfigError, match=r"^sweep\.grid\.dt: value -1\.0 for dt: -1\.0 is less than or equal to the "
+                                             r"minimum of 0$"):
         pc.make_plan(c)
+
+
+BAD_GRID_VALUES = [  # (path the axis sets, its value, the start of the message)
+    ("springs.1.K", "x", "sweep.grid.ax: value 'x' for springs.1.K: 'x' is not of type 'number'"),
+    ("springs.1.RC", None, "sweep.grid.ax: value None for springs.1.RC: springs[1]: give exactly one of RC and epsc"),
+    ("loading.final_strain", None, "sweep.grid.ax: value None for loading.final_strain: loading: give final_strain or steps"),
+    ("loading.axes", 1, "sweep.grid.ax: value 1 for loading.axes: loading: Additional properties are not allowed"),
+    ("loading", {"axis": "z"}, "sweep.grid.ax: value {'axis': 'z'} for loading: loading.axis: 'z' is not one of"),
+    ("image", {"path": "a.png"}, "sweep.grid.ax: value {'path': 'a.png'} for image: a lattice scene needs exactly one"),
+]
+
+
+@pytest.mark.parametrize("path, value, message", BAD_GRID_VALUES, ids=[case[0] for case in BAD_GRID_VALUES])
+def test_sweep_values_are_validated_and_named_by_their_grid_key(path, value, message):
+    c = pc.validate(load("sweep"))
+    c["sweep"]["grid"]["ax"] = {"path": path, "values": [value]}  # last: it overrides the ks axis
+    with pytest.raises(pc.ConfigError) as err:
+        pc.make_plan(c)
+    assert str(err.value).startswith(message) and "\n" not in str(err.value), str(err.value)
+    assert "grid_" not in str(err.value)  # not by an expanded scene's name
+
+
+def test_a_bad_sweep_base_is_named_with_the_grid_point():
+    c = pc.validate(load("sweep"))
+    c["sweep"]["base"]["loading"]["final_strain"] = None
+    with pytest.raises(pc.ConfigError, match=r"^sweep\.base\.loading: give final_strain or steps \(at the grid point "
+                                             r"af=0\.1, ks=1e-05, seed=0, dt=1\.0, prec='float64'\)$"):
+        pc.make_plan(c)
+
+
+def test_config_errors_name_the_config_file():
+    c = pc.validate(load("sweep"))
+    c["sweep"]["grid"]["dt"]["values"] = [-1.0]
+    with pytest.raises(pc.ConfigError, match=r"^config/sweep\.yaml: sweep\.grid\.dt: value -1\.0 for dt: "):
+        with pc.in_files(["config/sweep.yaml"]):
+            pc.make_plan(c)
 
 
 def test_steps_from_final_strain_or_steps(cfg):
@@ -157,3 +194,9 @@ def test_key_path_and_regex():
     rx = plan.scene_regex(["a.b", "c"])
     assert re.fullmatch(rx, "a.b") and not re.fullmatch(rx, "axb")
     assert not re.fullmatch(plan.scene_regex([]), "")
+
+
+def test_a_non_ascii_digit_is_not_a_list_index():
+    # str.isdigit() accepts '²', which int() refuses (found by test_config_hypothesis.py).
+    with pytest.raises(pc.ConfigError, match="is not an item of a list"):
+        pc.set_path({"a": [1, 2]}, "a.²", 0, "here")

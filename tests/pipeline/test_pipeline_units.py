@@ -13,6 +13,8 @@ import pytest
 import yaml
 
 from pipeline_support import CONFIGS
+from imagemech.analysis.properties import lattice_cross_section
+from imagemech.io.datafile import read_data
 from imagemech.pipeline import bench, images, model, oscillator, report, runs, scenes, smk
 from imagemech.pipeline import config as pc
 
@@ -44,8 +46,10 @@ def test_gauge_length_and_cross_section():
     assert scenes.gauge_length(x, types, 3, 4, 0) == pytest.approx(90.0)
     with pytest.raises(ValueError):
         scenes.gauge_length(x, types, 3, 5, 0)
-    assert scenes.cross_section(x, 0, 10.0, "triangular") == pytest.approx(8.66 + 10 * math.sqrt(3) / 2)
-    assert scenes.cross_section(x, 1, 10.0, "triangular") == pytest.approx(110.0 + 10.0)
+    lattice = SimpleNamespace(x=x)  # the spacing is given: no springs needed
+    assert lattice_cross_section(lattice, "x", 10.0, "triangular") == pytest.approx(8.66 + 10 * math.sqrt(3) / 2)
+    assert lattice_cross_section(lattice, "y", 10.0, "triangular") == pytest.approx(110.0 + 10.0)
+    assert lattice_cross_section(lattice, "x", 10.0, "square") == pytest.approx(8.66 + 10.0)
 
 
 def test_dump_columns_add_stress_only_for_fields():
@@ -70,6 +74,8 @@ def test_lattice_scene_moves_the_clamps_at_the_strain_rate(tmp_path):
     assert s["dumps"][0]["every"] == 2500 and "sxx" in s["dumps"][0]["columns"]
     assert a["field_steps"] == {"0.02": 10000} and a["crack_step"] == 37500
     assert a["k11"] == 1e-3 and {sp["style"] for sp in s["springs"].values()} == {"leb"}
+    # the width validate.py measures from the springs, not a second formula
+    assert a["width"] == pytest.approx(lattice_cross_section(read_data(data), "x"))
     scene = scenes.load_scene(doc)  # the imagemech Scene accepts it
     assert scene.clamp_types == (a["lower"], a["upper"])
 
@@ -78,8 +84,6 @@ def test_oscillator_scene_holds_type_2(tmp_path):
     cfg = default_cfg()["scenes"]["oscillator"]
     data = tmp_path / "osc.data"
     model.oscillator_step(cfg, str(data))
-    from imagemech.io.datafile import read_data
-
     d = read_data(data)
     assert d.natoms == 2 and d.nbonds == 1
     assert d.x[d.types == 1, 0][0] == 15.0 and d.x[d.types == 2, 0][0] == 0.0

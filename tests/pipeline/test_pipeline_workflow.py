@@ -49,7 +49,7 @@ def test_lint_is_clean(name, tmp_path):
                 "segment": 2, "image": 2, "bench": 3 * (4 if GPU else 3), "report": 1}),
     ("paper", {"culsm": 8, "lammps": 7, "compare": 7, "fields": 7, "oscillator": 1, "properties": 7,
                "bench": 7 * (5 if GPU else 4), "report": 1}),
-    ("sweep", {"culsm": 36, "properties": 36, "sweep_table": 1, "report": 1}),
+    ("sweep", {"culsm": 72, "properties": 72, "sweep_table": 1, "report": 1}),
 ])
 def test_dry_runs(name, expected, tmp_path):
     res = snakemake(["-n", "--configfile", str(CONFIGS[name])], tmp_path)
@@ -86,8 +86,19 @@ def test_config_error_stops_at_once_naming_the_key(mutate, message, tmp_path):
     path.write_text(yaml.safe_dump(cfg), encoding="utf-8")
     res = snakemake(["-n", "--configfile", str(path)], tmp_path)
     assert res.returncode != 0
-    assert message in res.output, res.output[-3000:]
+    assert f"{path}: {message}" in res.output, res.output[-3000:]
     assert "Job stats" not in res.output  # stopped before planning any job
+
+
+def test_a_bad_sweep_value_is_named_by_its_grid_key(tmp_path):
+    cfg = yaml.safe_load(CONFIGS["sweep"].read_text(encoding="utf-8"))
+    cfg["sweep"]["grid"]["ks"]["values"] = [1.0e-5, "x"]
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
+    res = snakemake(["-n", "--configfile", str(path)], tmp_path)
+    assert res.returncode != 0
+    assert f"{path}: sweep.grid.ks: value 'x' for springs.1.K: 'x' is not of type 'number'\n" in res.output, \
+        res.output[-3000:]
 
 
 # --- the full default run (once per session) ------------------------------------------------------

@@ -189,13 +189,13 @@ NO_GPU = ["--config", "engine={gpu: absent}"]
 
 
 @pytest.fixture(scope="module")
-def engine_yaml() -> Path:
+def engine_yaml(culsm_bin: Path) -> Path:
     """The prebuilt engine for every run (no build job), as a config file so that the profile's
     own --config line (engine.gpu) still applies where a run passes none. The binary is copied:
     all runs must use the same bytes, even if build/ is rebuilt meanwhile."""
     (work_root() / "durations.txt").unlink(missing_ok=True)
     binary = work_root() / "culsm"
-    shutil.copy2(os.environ.get("CULSM_BIN", REPO / "build" / "bin" / "culsm"), binary)
+    shutil.copy2(culsm_bin, binary)
     path = work_root() / "engine.yaml"
     path.write_text(yaml.safe_dump({"engine": {"binary": str(binary)}}), encoding="utf-8")
     return path

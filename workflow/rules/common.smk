@@ -7,10 +7,11 @@ from imagemech.pipeline.report import plan_for_report
 from imagemech.pipeline.runs import gpu_name
 
 # Keys, types and ranges (snakemake.utils.validate against the JSON schema, defaults filled in),
-# then the cross-key rules; either stops here with a message naming the key.
-pipeline_config.validate(config, workflow.source_path("../schemas/config.schema.yaml"))
-GPU = config["engine"]["gpu"]
-PLAN = pipeline_config.make_plan(config, gpu_present=(gpu_name() is not None) if GPU == "auto" else GPU == "present")
+# then the cross-key rules; either stops here with a message naming the config file and the key.
+with pipeline_config.in_files(workflow.configfiles):
+    pipeline_config.validate(config, workflow.source_path("../schemas/config.schema.yaml"))
+    GPU = config["engine"]["gpu"]
+    PLAN = pipeline_config.make_plan(config, gpu_present=(gpu_name() is not None) if GPU == "auto" else GPU == "present")
 
 L = Layout(config["results"])
 LOGS = config["logs"]

@@ -8,7 +8,8 @@ import re
 from imagemech.studies import config as studies_config
 from imagemech.studies.hardcases import CASES as HARD_CASES
 
-STUDIES = studies_config.validate(config.get("studies"), PLAN.scenes)
+with pipeline_config.in_files(workflow.configfiles):
+    STUDIES = studies_config.validate(config.get("studies"), PLAN.scenes)
 SR = config["results"]
 SRUN = STUDIES["run"]
 
