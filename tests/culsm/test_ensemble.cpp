@@ -52,7 +52,11 @@ std::map<std::string, std::string> files_in(const std::string& dir) {
   return out;
 }
 
-void expect_ensemble_matches_solo(BackendChoice backend, const std::string& name) {
+// Every scene's outputs fall on multiples of 50 steps, so a packed group's batches (which end at
+// the union of its scenes' output steps) are each scene's own: mixed precision, whose reference
+// is re-taken at batch ends, gives the solo bits too.
+void expect_ensemble_matches_solo(BackendChoice backend, const std::string& name,
+                                  StepChoice step = StepChoice::automatic, Precision precision = Precision::float64) {
   const std::string root = test::scratch_dir(name);
   const auto specs = scenes();
   std::string list;
@@ -63,9 +67,9 @@ void expect_ensemble_matches_solo(BackendChoice backend, const std::string& name
     list += dir + "/packed.in\n";
     const std::string solo = script_of(specs[k], dir, dir + "/solo");
     if (k + 1 < specs.size()) {
-      test::run_script(solo, backend);
+      test::run_script(solo, backend, 1, step, precision);
     } else {
-      EXPECT_THROW(test::run_script(solo, backend), InputError);
+      EXPECT_THROW(test::run_script(solo, backend, 1, step, precision), InputError);
     }
   }
   test::write_file(root + "/list", "# scenes\n" + list);
@@ -73,6 +77,8 @@ void expect_ensemble_matches_solo(BackendChoice backend, const std::string& name
   opt.backend = backend;
   opt.threads = 1;
   opt.quiet = true;
+  opt.step = step;
+  opt.precision = precision;
   EXPECT_EQ(run_ensemble(opt, root + "/list"), kExitInput);  // the broken scene, and only it
   for (size_t k = 0; k + 1 < specs.size(); ++k) {
     const std::string dir = root + "/scene" + std::to_string(k);
@@ -97,6 +103,13 @@ void expect_ensemble_matches_solo(BackendChoice backend, const std::string& name
 
 TEST(Ensemble, CpuOutputsAreThoseOfEachSceneAlone) {
   expect_ensemble_matches_solo(BackendChoice::cpu, "ensemble_cpu");
+}
+
+TEST(Ensemble, CpuFusedAndMixedOutputsAreThoseOfEachSceneAlone) {
+  // The GPU's default step on a packed system (one parameter set per distinct K, R0, RC), in
+  // float64 and in mixed precision.
+  expect_ensemble_matches_solo(BackendChoice::cpu, "ensemble_cpu_fused", StepChoice::fused);
+  expect_ensemble_matches_solo(BackendChoice::cpu, "ensemble_cpu_mixed", StepChoice::fused, Precision::mixed);
 }
 
 TEST(Ensemble, GpuOutputsAreThoseOfEachSceneAlone) {
