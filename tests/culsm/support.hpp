@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "app/session.hpp"
+#include "io/errors.hpp"
 
 namespace culsm::test {
 
@@ -17,6 +18,19 @@ std::string read_file(const std::string& path);
 // Runs a script (lines separated by '\n') in-process; returns the finished session.
 Session run_script(const std::string& text, BackendChoice backend = BackendChoice::cpu, int threads = 1,
                    StepChoice step = StepChoice::automatic, Precision precision = Precision::float64);
+
+// The message of the culsm::Error that fn() throws ("" when it throws none), and its exit code
+// into *code.
+template <typename Fn>
+std::string error_of(Fn&& fn, int* code = nullptr) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    if (code) *code = e.code();
+    return e.what();
+  }
+  return "";
+}
 
 // A CSV with a leading '#' line: column name -> values.
 std::map<std::string, std::vector<double>> read_thermo(const std::string& path);

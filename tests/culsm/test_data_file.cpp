@@ -31,13 +31,7 @@ const std::string kModel = "bond 1 leb 1 1 1.05\nbond 2 leb 0.5 1.73205080756887
 
 // The error read_data_file throws for PATH ("" when none).
 std::string read_error(const std::string& path, int* code = nullptr) {
-  try {
-    read_data_file(path);
-  } catch (const Error& e) {
-    if (code) *code = e.code();
-    return e.what();
-  }
-  return "";
+  return test::error_of([&] { read_data_file(path); }, code);
 }
 
 }  // namespace

@@ -240,13 +240,7 @@ std::string num6(double v) {
 }
 
 std::string run_error(const std::string& script, int* code = nullptr) {
-  try {
-    test::run_script(script);
-  } catch (const Error& e) {
-    if (code) *code = e.code();
-    return e.what();
-  }
-  return "";
+  return test::error_of([&] { test::run_script(script); }, code);
 }
 
 }  // namespace
