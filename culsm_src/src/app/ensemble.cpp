@@ -20,6 +20,7 @@ struct Ensemble::Scene {
   std::thread thread;
   enum class State { running, waiting, finished } state = State::running;
   int64_t end = 0;
+  int width = 0;  // adjacency width at this `run` (GroupKey), counted by the scene's own thread
   bool released = false;
   std::exception_ptr run_error;
   int code = 0;
@@ -89,9 +90,11 @@ void Ensemble::run(Session& s, int64_t end) {
   Scene* sc = nullptr;
   for (auto& c : scenes_)
     if (&c->session == &s) sc = c.get();
+  const int width = max_degree(s.sys);  // O(springs): here, in parallel, not once per grouping round
   std::unique_lock<std::mutex> lock(mu_);
   sc->state = Scene::State::waiting;
   sc->end = end;
+  sc->width = width;
   sc->released = false;
   cv_.notify_all();
   cv_.wait(lock, [&] { return sc->released; });
@@ -117,7 +120,7 @@ int Ensemble::run() {
       for (auto& sc : scenes_) {
         if (sc->state != Scene::State::waiting) continue;
         const System& sys = sc->session.sys;
-        groups[{sys.step, sc->end, sys.dt, sys.damping, sys.dim, max_degree(sys)}].push_back(sc.get());
+        groups[{sys.step, sc->end, sys.dt, sys.damping, sys.dim, sc->width}].push_back(sc.get());
       }
       if (groups.empty()) break;  // every scene finished
       // The largest group first (ties: the one holding the earliest scene); the others wait.

@@ -104,22 +104,26 @@ bool GroupRun::check_finite() {
 }
 
 void GroupRun::observe_due(bool run_end, std::vector<SceneRun*>& halted) {
-  std::vector<SceneRun*> who;
+  struct Due {
+    SceneRun* sc;
+    bool thermo, halt;
+  };
+  std::vector<Due> who;
   std::vector<Segment> parts;
   for (SceneRun& sc : scenes_) {
     const Session& s = *sc.s;
     if (!sc.active) continue;
     const bool new_step = s.sys.step != s.last_output_step;
-    const bool thermo_due = s.thermo && new_step && (due(s.sys.step, s.thermo->every()) || run_end);
-    const bool halt_due = s.halt.active && due(s.sys.step, halt_interval(s));
-    if (!thermo_due && !halt_due) continue;
-    who.push_back(&sc);
+    const bool thermo = s.thermo && new_step && (due(s.sys.step, s.thermo->every()) || run_end);
+    const bool halt = s.halt.active && due(s.sys.step, halt_interval(s));
+    if (!thermo && !halt) continue;
+    who.push_back({&sc, thermo, halt});
     parts.push_back(sc.part);
   }
   if (who.empty()) return;
   const std::vector<Observation> obs = backend_.observe(parts);
   for (size_t k = 0; k < who.size(); ++k) {
-    SceneRun& sc = *who[k];
+    SceneRun& sc = *who[k].sc;
     Session& s = *sc.s;
     const Observation& o = obs[k];
     if (!std::isfinite(o.pe) || !std::isfinite(o.ke)) {
@@ -127,19 +131,17 @@ void GroupRun::observe_due(bool run_end, std::vector<SceneRun*>& halted) {
       sc.active = false;
       continue;
     }
-    const bool new_step = s.sys.step != s.last_output_step;
-    const bool thermo_due = s.thermo && new_step && (due(s.sys.step, s.thermo->every()) || run_end);
-    if (thermo_due) s.thermo->write(s.sys, o, s.provenance);
-    if (s.halt.active && due(s.sys.step, halt_interval(s))) {
+    if (who[k].thermo) s.thermo->write(s.sys, o, s.provenance);
+    if (who[k].halt) {
       const real load = load_of(s.sys, o);
       if (load > s.sys.halt_peak) s.sys.halt_peak = load;
       if (s.sys.halt_peak > 0 && load < s.halt.fraction * s.sys.halt_peak) {
-        if (!thermo_due && s.thermo) s.thermo->write(s.sys, o, s.provenance);
+        if (!who[k].thermo && s.thermo) s.thermo->write(s.sys, o, s.provenance);
         halted.push_back(&sc);
       }
     }
   }
-  if (std::any_of(who.begin(), who.end(), [](const SceneRun* sc) { return !sc->active; })) {
+  if (std::any_of(who.begin(), who.end(), [](const Due& d) { return !d.sc->active; })) {
     fetch_all();
     leave();
   }
