@@ -434,6 +434,27 @@ def largest_dt_within(df: pd.DataFrame, targets: Mapping[str, float]) -> pd.Seri
     return best
 
 
+def precision_recommendation(df: pd.DataFrame, dt_fraction: float | None,
+                             targets: Mapping[str, float]) -> dict[str, str]:
+    """Mixed where, up to the recommended dt (``dt_fraction`` of the estimate), it meets every
+    target and is faster; the reason gives mixed's largest departure from float64 at equal
+    settings, which is what precision changes (the errors against the reference are the dt's)."""
+    ok = df[df["status"] == OK]
+    keys = ["scene", "dt", "backend", "threads", "cadence"]
+    pair = ok[ok["precision"] == "float64"].merge(ok[ok["precision"] == "mixed"], on=keys,
+                                                    suffixes=("_f64", "_mixed"))
+    t64, tmx = pair["wall_s_f64"].median(), pair["wall_s_mixed"].median()
+    departure = max((float((pair[f"{m}_mixed"] - pair[f"{m}_f64"]).abs().max()) for m in targets), default=np.nan)
+    upto = pair if dt_fraction is None else pair[pair["dt_over_estimate_f64"] <= dt_fraction * (1 + 1e-9)]
+    meets = dt_fraction is not None and not upto.empty and all(
+        bool((np.isfinite(upto[f"{m}_mixed"]) & (upto[f"{m}_mixed"] <= tol)).all()) for m, tol in targets.items())
+    where = "up to the recommended dt" if dt_fraction is not None else "(no dt meets the targets)"
+    return {"setting": "precision", "value": "mixed" if (meets and tmx < t64) else "float64",
+            "reason": f"median wall at equal settings: float64 {t64:.3g} s, mixed {tmx:.3g} s; mixed "
+                      f"{'meets' if meets else 'misses'} the targets {where}; its errors differ from "
+                      f"float64's by at most {departure:.2g} (absolute, any metric, any swept setting)"}
+
+
 def recommendations(df: pd.DataFrame, meta: Sequence[Mapping[str, Any]], settings: Settings,
                     targets: Mapping[str, float]) -> pd.DataFrame:
     """One row per setting (dt, precision, backend, threads, output cadence) with the reason."""
@@ -459,14 +480,7 @@ def recommendations(df: pd.DataFrame, meta: Sequence[Mapping[str, Any]], setting
     status = df[df["backend"] == "cpu"].groupby("precision")["status"].agg(lambda s: ", ".join(sorted(set(s))))
     mixed = status.get("mixed", "not swept")
     if "ok" in str(mixed):
-        ok = df[(df["status"] == OK)]
-        t64 = ok[ok["precision"] == "float64"]["wall_s"].median()
-        tmx = ok[ok["precision"] == "mixed"]["wall_s"].median()
-        errs = {m: ok[ok["precision"] == "mixed"][m].max() for m in targets}
-        meets = all(np.isfinite(errs[m]) and errs[m] <= targets[m] for m in targets)
-        rows.append({"setting": "precision", "value": "mixed" if (meets and tmx < t64) else "float64",
-                     "reason": f"median wall float64 {t64:.3g} s, mixed {tmx:.3g} s; mixed "
-                               + ("meets" if meets else "misses") + " the targets"})
+        rows.append(precision_recommendation(df, min(fractions) if fractions else None, targets))
     else:
         rows.append({"setting": "precision", "value": "float64",
                      "reason": f"the only precision this build runs (mixed: {mixed})"})

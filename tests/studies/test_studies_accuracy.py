@@ -8,6 +8,7 @@ import itertools
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from imagemech.analysis.properties import gauge_length
@@ -88,3 +89,24 @@ def test_above_the_limit_is_recorded_not_hidden(sweep):
     for _, r in above.iterrows():
         assert r["status"] == REFUSED, r["message"]
         assert "refused before the first step" in r["message"] and not np.isfinite(r.get("position", np.nan))
+
+
+def _paired_rows(mixed_wall: float, mixed_position: float) -> pd.DataFrame:
+    rows = []
+    for frac, err in ((0.1, 1e-4), (0.5, 5e-3)):
+        for prec, wall, pos in (("float64", 1.0, err), ("mixed", mixed_wall, err if frac > 0.1 else mixed_position)):
+            rows.append({"scene": "s", "dt": frac * 10, "dt_over_estimate": frac, "backend": "cpu", "threads": 1,
+                         "cadence": "none", "precision": prec, "status": OK, "wall_s": wall,
+                         "position": pos, "energy": 0.0})
+    return pd.DataFrame(rows)
+
+
+def test_precision_recommendation_compares_mixed_with_float64_up_to_the_chosen_dt():
+    targets = {"position": 1e-3, "energy": 1e-3}
+    # The 0.5 row misses the targets in both precisions: it must not count against mixed.
+    fast = accuracy.precision_recommendation(_paired_rows(0.5, 1e-4), 0.1, targets)
+    assert fast["value"] == "mixed" and "meets the targets up to the recommended dt" in fast["reason"]
+    assert "at most 0" in fast["reason"]
+    assert accuracy.precision_recommendation(_paired_rows(2.0, 1e-4), 0.1, targets)["value"] == "float64"
+    off = accuracy.precision_recommendation(_paired_rows(0.5, 2e-3), 0.1, targets)
+    assert off["value"] == "float64" and "misses" in off["reason"] and "0.0019" in off["reason"]
