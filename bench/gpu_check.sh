@@ -4,6 +4,7 @@
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
 #   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused" CADENCE=0 narrow the sweep.
+#   FIG7=DIR times the Fig. 7 composites (bench/fig7_scenes.py writes DIR; carry it along).
 #   TESTS=0 skips the tests (a benchmark-only call). $OUT holds at most 8 files (the device tool's limit).
 #   MIXED_ERROR="47000:20000" sizes:steps of the mixed-precision error check.
 #   BASE=DIR also builds the source tree DIR (e.g. an earlier commit's `git archive`) and adds the
@@ -144,6 +145,43 @@ if [ "${PROFILE:-1}" = 1 ] && command -v ncu >/dev/null && [ -f "$scenes/in.4000
     --section Occupancy --section LaunchStats --section MemoryWorkloadAnalysis --section WarpStateStats \
     build-gpu/bin/culsm --backend cuda --step fused --quiet "$scenes/in.profile" >"$OUT/ncu.txt" 2>&1
   grep -E "Memory Throughput|DRAM Throughput|Duration|Achieved Occupancy|Theoretical Occupancy|Registers Per|L1/TEX Hit|L2 Hit|Stall|Warp Cycles Per Issued" "$OUT/ncu.txt" | head -30
+fi
+
+# Fig. 7's GPU column: FIG7=DIR holds the composites as scripts (bench/fig7_scenes.py, carried
+# along). Medians of 3 interleaved runs of CuLSM CUDA and CuLSM CPU 1 thread on this machine, as
+# rows of bench/results/fig7_gpu.csv (imagemech.studies.fig7.RECORD_COLUMNS): append them there.
+if [ -n "${FIG7:-}" ]; then
+  echo "== Fig. 7: the paper's composites, 1000 steps with its outputs (CUDA and CPU 1 thread, medians of 3)"
+  gpu=$(nvidia-smi --query-gpu=name --format=csv,noheader | head -1)
+  cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
+  version=$(build-gpu/bin/culsm --version | head -1)
+  median() { sort -g | awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}'; }
+  echo "scene,natoms,nbonds,steps,variant,wall_s,loop_s,repeats,device,machine,version,date,source" >"$OUT/fig7_gpu.csv"
+  for dir in "$FIG7"/*/; do
+    name=$(basename "$dir")
+    read -r natoms nbonds steps dirs <"$dir/meta"
+    for variant in culsm-cuda culsm-cpu-t1; do : >"/tmp/f7.$variant"; done
+    for r in 1 2 3; do
+      for variant in culsm-cuda culsm-cpu-t1; do
+        run=/tmp/f7run && rm -rf "$run" && cp -r "$dir" "$run" && (cd "$run" && mkdir -p $dirs)
+        args="--backend cuda" && [ "$variant" = culsm-cpu-t1 ] && args="--backend cpu --threads 1"
+        start=$EPOCHREALTIME
+        loop=$(cd "$run" && "$root/build-gpu/bin/culsm" $args in.culsm | sed -n 's/^Loop time of \([0-9.e+-]*\) s.*/\1/p' | tail -1)
+        echo "$(awk "BEGIN{print $EPOCHREALTIME - $start}") $loop" >>"/tmp/f7.$variant"
+      done
+    done
+    for variant in culsm-cuda culsm-cpu-t1; do
+      device=$gpu && [ "$variant" = culsm-cpu-t1 ] && device=$cpu
+      if awk 'NF < 2 {bad = 1} END {exit !bad}' "/tmp/f7.$variant"; then
+        echo "$name $variant: a run failed (no Loop time line); no row"
+        continue
+      fi
+      wall=$(cut -d' ' -f1 "/tmp/f7.$variant" | median)
+      loop=$(cut -d' ' -f2 "/tmp/f7.$variant" | median)
+      echo "$name,$natoms,$nbonds,$steps,$variant,$wall,$loop,3,$device,$(hostname),$version,$(date +%F),recorded" \
+        | tee -a "$OUT/fig7_gpu.csv"
+    done
+  done
 fi
 
 [ "${CADENCE:-1}" = 0 ] && exit 0
