@@ -67,6 +67,41 @@ TEST(Mixed, ElasticEnergiesWithinOneMillionthOfFloat64) {
   }
 }
 
+TEST(Mixed, ThreeDimensionalEnergiesWithinOneMillionthOfFloat64) {
+  // A 10 x 6 x 5 simple cubic block with face diagonals (18 slots: the generic-width loop), stress
+  // free at rest, one face held and the opposite one pulled. (With the diagonals' R0 = 1 the block
+  // collapses violently and is chaotic: a 1e-9 nudge of one particle changes pe by 1e-2.)
+  const std::string dir = test::scratch_dir("mixed_3d");
+  std::ostringstream data;
+  data.precision(17);
+  const int nx = 10, ny = 6, nz = 5;
+  data << "cube\n\n" << nx * ny * nz << " atoms\n3 atom types\n\n-1 " << nx << " xlo xhi\n-1 " << ny
+       << " ylo yhi\n-1 " << nz << " zlo zhi\n\nMasses\n\n1 1\n2 1\n3 1\n\nAtoms # atomic\n\n";
+  int id = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) data << ++id << " " << (i == 0 ? 2 : i == nx - 1 ? 3 : 1) << " " << i << " " << j
+                                        << " " << k << "\n";
+  test::write_file(dir + "/cube.data", data.str());
+  std::string bonds;
+  for (const char* pair : {"1 1", "1 2", "1 3", "2 2", "3 3"})
+    bonds += std::string("create_bonds ") + pair + " 1 0.9 1.1\ncreate_bonds " + pair + " 2 1.3 1.5\n";
+  for (const char* prec : {"f64", "mx"}) {
+    const std::string out = dir + "/" + prec;
+    fs::create_directories(out);
+    run("read_data " + dir + "/cube.data\n" + bonds + "bond 1 leb 1 1 3\nbond 2 leb 0.5 1.4142135623730951 4\nfix 2 0 0 0\nfix 3 0.02 0 0\nthermo 100 " +
+            out + "/thermo.csv\nrun 0.1 2000\n",
+        std::string(prec) == "mx" ? Precision::mixed : Precision::float64);
+  }
+  const auto a = test::read_thermo(dir + "/f64/thermo.csv"), b = test::read_thermo(dir + "/mx/thermo.csv");
+  double pe = 0;
+  for (size_t k = 1; k < a.at("pe").size(); ++k) pe = std::max(pe, relative(b.at("pe")[k], a.at("pe")[k]));
+  std::printf("3D mixed vs float64: max relative pe %.2e\n", pe);
+  EXPECT_LT(pe, 1e-6);
+  EXPECT_GT(a.at("pe").back(), 0.1);
+  EXPECT_EQ(a.at("broken").back(), 0.0);
+}
+
 TEST(Mixed, SameBitsForAnyThreadCountAndSplitRuns) {
   // Re-reference points are the batch ends, which depend only on the script's output steps.
   const std::string dir = test::scratch_dir("mixed_bits");
