@@ -77,8 +77,8 @@ struct KernelData {
   real* code = nullptr;     // cutoff code (spring_law.hpp)
   real* fs[D] = {};         // spring force on its first end
   const int32_t* entry = nullptr;  // adjacency, slot-major (model/topology.hpp)
-  // Fused step only (SlotModel): per slot its word (slot_word), per spring type K, R0 and cutoff
-  // code, and the buffer the drifted positions go to.
+  // Fused step only (SlotModel): per slot its word (slot_word), per parameter set K, R0 and
+  // cutoff code, and the buffer the drifted positions go to.
   int32_t* word = nullptr;
   const real* type_k = nullptr;
   const real* type_r0 = nullptr;
@@ -177,13 +177,6 @@ CULSM_HD void particle_body(const KernelData<D>& p, int64_t i) {
   finish_particle<D, End>(p, i, force, p.x);
 }
 
-// Fused step: particle i evaluates its springs (force and breaking rule) from the current
-// positions p.x, in the same slot order as gather_spring_force, so the sums are the same bits.
-// With the width known (W > 0) every load is issued before any arithmetic or store: first the
-// slots' words, then the neighbours' positions, and the broken flags are stored
-// last. A loop that loads, computes and (rarely) stores slot by slot would have to wait for
-// each slot's loads in turn, since a store to p.word may alias the next slot's loads: on a GPU
-// that chain of dependent memory latencies, not bandwidth, bounds the step.
 // Component c of x_j - x_i. Mixed: the float32 parts are exact in float64 and so are their
 // differences, so the result is rounded once, as in float64.
 template <int D, bool Mixed>
@@ -192,6 +185,13 @@ CULSM_HD real separation(const KernelData<D>& p, int c, int64_t j, real xi, real
   else return p.x[c][j] - xi;
 }
 
+// Fused step: particle i evaluates its springs (force and breaking rule) from the current
+// positions p.x, in the same slot order as gather_spring_force, so the sums are the same bits.
+// With the width known (W > 0) every load is issued before any arithmetic or store: first the
+// slots' words, then the neighbours' positions, and the broken flags are stored
+// last. A loop that loads, computes and (rarely) stores slot by slot would have to wait for
+// each slot's loads in turn, since a store to p.word may alias the next slot's loads: on a GPU
+// that chain of dependent memory latencies, not bandwidth, bounds the step.
 template <int D, int W, bool Mixed = false>
 CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) {
   CULSM_UNROLL
