@@ -11,6 +11,7 @@
 #include "app/group_run.hpp"
 #include "io/errors.hpp"
 #include "io/tokens.hpp"
+#include "model/topology.hpp"
 
 namespace culsm {
 
@@ -32,15 +33,6 @@ namespace {
 // Scenes step together only when everything the step loop shares is equal; the adjacency width
 // too, since padding slots would add +0.0 terms that can turn a -0.0 force into +0.0.
 using GroupKey = std::tuple<int64_t, int64_t, real, real, int, int>;  // step, end, dt, damping, dim, width
-
-int max_degree(const System& sys) {
-  std::vector<int> degree(static_cast<size_t>(sys.n()), 0);
-  for (int64_t s = 0; s < sys.m(); ++s) {
-    ++degree[sys.si[s]];
-    ++degree[sys.sj[s]];
-  }
-  return degree.empty() ? 0 : *std::max_element(degree.begin(), degree.end());
-}
 
 template <typename T>
 void append(std::vector<T>& to, const std::vector<T>& from) {
@@ -90,7 +82,7 @@ void Ensemble::run(Session& s, int64_t end) {
   Scene* sc = nullptr;
   for (auto& c : scenes_)
     if (&c->session == &s) sc = c.get();
-  const int width = max_degree(s.sys);  // O(springs): here, in parallel, not once per grouping round
+  const int width = adjacency_width(s.sys.n(), s.sys.si, s.sys.sj);  // O(springs): here, in parallel
   std::unique_lock<std::mutex> lock(mu_);
   sc->state = Scene::State::waiting;
   sc->end = end;

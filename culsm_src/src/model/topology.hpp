@@ -26,6 +26,9 @@ struct Adjacency {
   static int32_t encode(int64_t spring, int end) { return static_cast<int32_t>(2 * spring + end); }
 };
 
+// The largest number of springs at one particle: the adjacency's width.
+int adjacency_width(int64_t n, const std::vector<int32_t>& si, const std::vector<int32_t>& sj);
+
 // Slots are filled in increasing spring index, so the summation order is a property of the input.
 Adjacency build_adjacency(int64_t n, const std::vector<int32_t>& si, const std::vector<int32_t>& sj);
 
