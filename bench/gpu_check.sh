@@ -3,7 +3,7 @@
 # suite including the GPU tests, the malformed-input corpus on the CUDA build, and a throughput
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
-#   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused" CADENCE=0 narrow the sweep.
+#   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent" CADENCE=0 ENSEMBLE=0 narrow it.
 #   FIG7=DIR times the Fig. 7 composites (bench/fig7_scenes.py writes DIR; carry it along).
 #   TESTS=0 skips the tests (a benchmark-only call). $OUT holds at most 8 files (the device tool's limit).
 #   MIXED_ERROR="47000:20000" sizes:steps of the mixed-precision error check.
@@ -83,7 +83,7 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
   for backend in ${VARIANTS:-two-pass fused mixed paper cpu}; do
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
-      two-pass|fused) line=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
+      two-pass|fused|persistent) line=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
       mixed) line=$(build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
       base) line=$("$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
       paper) line=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1 | tail -1) ;;
@@ -93,6 +93,20 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
     printf "%-9s %-6s %s\n" "$n" "$backend" "$line" | tee -a "$OUT/throughput.txt"
   done
 done
+
+if [ "${CADENCE:-1}" = 1 ]; then
+  echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"
+  prepare 47000
+  data=$scenes/lat47000.data
+  { cat "$data.setup"; printf "thermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
+    "$scenes" "$scenes"; } >"$scenes/in.cadence"
+  for step in ${CADENCE_STEPS:-two-pass fused persistent}; do
+    rm -f "$scenes"/d.*
+    start=$EPOCHREALTIME
+    build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence"
+    echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/end_to_end.txt"
+  done
+fi
 
 if [ "${ENSEMBLE:-256}" != 0 ]; then
   nens=${ENSEMBLE:-256}
@@ -107,10 +121,15 @@ if [ "${ENSEMBLE:-256}" != 0 ]; then
       "$scenes/lat12000.restart" "$v" "$ens" "$k" >"$ens/in.$k"
     echo "$ens/in.$k" >>"$ens/list"
   done
-  start=$EPOCHREALTIME
-  build-gpu/bin/culsm --ensemble "$ens/list" 2>"$ens/stderr" | grep "Loop time" | tail -1 | tee "$OUT/end_to_end.txt"
-  echo "ensemble wall: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$ens"/thermo.*.csv | wc -l) thermo files" | tee -a "$OUT/end_to_end.txt"
-  echo "one scene alone: $(build-gpu/bin/culsm "$ens/in.0" | grep 'Loop time' | tail -1)" | tee -a "$OUT/end_to_end.txt"
+  for step in fused persistent; do
+    rm -f "$ens"/thermo.*.csv
+    start=$EPOCHREALTIME
+    build-gpu/bin/culsm --ensemble "$ens/list" --step "$step" 2>"$ens/stderr" | grep "Loop time" | tail -1 | tee -a "$OUT/end_to_end.txt"
+    echo "ensemble wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$ens"/thermo.*.csv | wc -l) thermo files" | tee -a "$OUT/end_to_end.txt"
+  done
+  for step in fused persistent; do
+    echo "one scene alone ($step): $(build-gpu/bin/culsm --step "$step" "$ens/in.0" | grep 'Loop time' | tail -1)" | tee -a "$OUT/end_to_end.txt"
+  done
 fi
 
 # Mixed precision's error where it is timed: energies against float64 on the same specimen before
@@ -184,15 +203,3 @@ if [ -n "${FIG7:-}" ]; then
   done
 fi
 
-[ "${CADENCE:-1}" = 0 ] && exit 0
-echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"
-prepare 47000
-data=$scenes/lat47000.data
-{ cat "$data.setup"; printf "thermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
-  "$scenes" "$scenes"; } >"$scenes/in.cadence"
-for step in two-pass fused; do
-  rm -f "$scenes"/d.*
-  start=$EPOCHREALTIME
-  build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence"
-  echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/end_to_end.txt"
-done

@@ -141,6 +141,50 @@ TEST(Gpu, MixedPrecisionGivesTheCpusMixedBits) {
   EXPECT_GT(test::read_thermo(dir + "/gpu/thermo.csv").at("broken").back(), 10.0);
 }
 
+TEST(Gpu, PersistentStepGivesTheFusedStepsBitsThroughFracture) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // One cooperative kernel per batch against the graph of one kernel per step, in float64 and
+  // mixed precision, through fracture: the same bodies in the same order, so the same bits.
+  const std::string dir = test::scratch_dir("gpu_persistent");
+  const std::string run = "run 0.1 2000\n";
+  for (const Precision pr : {Precision::float64, Precision::mixed}) {
+    const std::string tag = pr == Precision::mixed ? "mixed" : "float64";
+    for (const char* b : {"persistent", "fused"}) fs::create_directories(dir + "/" + tag + b);
+    const Session ps = test::run_script(
+        test::pulled_lattice(dir, dir + "/" + tag + "persistent", 41, 23, "leb 1 1 1.05", 0.05) + run,
+        BackendChoice::cuda, 1, StepChoice::persistent, pr);
+    test::run_script(test::pulled_lattice(dir, dir + "/" + tag + "fused", 41, 23, "leb 1 1 1.05", 0.05) + run,
+                     BackendChoice::cuda, 1, StepChoice::fused, pr);
+    ASSERT_NE(ps.provenance.find("persistent"), std::string::npos) << ps.provenance;
+    for (int step = 0; step <= 2000; step += 250) {
+      const std::string name = "/d." + std::to_string(step);
+      EXPECT_EQ(test::read_file(dir + "/" + tag + "persistent" + name), test::read_file(dir + "/" + tag + "fused" + name))
+          << tag << " step " << step;
+    }
+    const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
+    EXPECT_EQ(rows(test::read_file(dir + "/" + tag + "persistent/thermo.csv")),
+              rows(test::read_file(dir + "/" + tag + "fused/thermo.csv"))) << tag;
+    EXPECT_GT(test::read_thermo(dir + "/" + tag + "persistent/thermo.csv").at("broken").back(), 10.0) << tag;
+  }
+}
+
+TEST(Gpu, PersistentStepStridesOverMoreParticlesThanTheCardHoldsThreads) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // 640 x 640 = 410k particles: more than the co-resident threads of a cooperative grid on an
+  // H100/H200 (132 SMs x 2048), so each thread steps several particles per barrier.
+  const std::string dir = test::scratch_dir("gpu_persistent_large");
+  for (const char* b : {"persistent", "fused"}) fs::create_directories(dir + "/" + b);
+  const std::string run = "run 0.1 500\n";
+  test::run_script(test::pulled_lattice(dir, dir + "/persistent", 640, 640, "leb 1 1 1.0005", 0.05) + run,
+                   BackendChoice::cuda, 1, StepChoice::persistent);
+  test::run_script(test::pulled_lattice(dir, dir + "/fused", 640, 640, "leb 1 1 1.0005", 0.05) + run,
+                   BackendChoice::cuda, 1, StepChoice::fused);
+  for (int step : {250, 500})
+    EXPECT_EQ(test::read_file(dir + "/persistent/d." + std::to_string(step)),
+              test::read_file(dir + "/fused/d." + std::to_string(step))) << "step " << step;
+  EXPECT_GT(test::read_thermo(dir + "/persistent/thermo.csv").at("broken").back(), 0.0);
+}
+
 TEST(Gpu, SceneThatDoesNotFitIsRefusedBeforeAllocating) {
 #ifndef CULSM_TEST_CUDA_RUNTIME
   GTEST_SKIP() << "built without CUDA";

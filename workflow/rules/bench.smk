@@ -24,6 +24,7 @@ rule bench:
     threads: bench_threads
     resources:
         gpu=lambda wildcards: 1 if wildcards.variant == "culsm-cuda" else 0,
+        timing=1,
         mem_mb=resources("bench", "mem_mb", 4000),
         runtime=resources("bench", "runtime", 120),
     conda:

@@ -80,10 +80,16 @@ def scene_outputs(name):
     return out
 
 
-def bench_threads(wildcards):
-    """LAMMPS timing runs use one core per rank; CuLSM CPU runs the configured threads."""
-    engine, _, arg = wildcards.variant.partition("-")
+def variant_threads(variant):
+    """Cores one timing run uses: one per LAMMPS rank; CuLSM CPU its configured threads."""
+    engine, _, arg = variant.partition("-")
     return int(arg) if engine == "lammps" else (1 if arg == "cuda" else config["bench"]["culsm_threads"])
+
+
+def bench_threads(wildcards):
+    """Every timing job reserves the cores of the widest variant (Snakemake caps it at --cores), so
+    on a small machine no other job runs beside a timed one and skews it (as rule study_fig7)."""
+    return max([variant_threads(v) for _, v in PLAN.bench] or [1])
 
 
 def report_inputs():

@@ -23,8 +23,10 @@ constexpr const char* kHelp =
     "  --backend auto|cpu|cuda  where to run (auto: CUDA when a GPU is present)\n"
     "  --threads N              OpenMP threads of the CPU backend (default: one per 2048 particles,\n"
     "                           at most OMP_NUM_THREADS or all cores; results do not depend on it)\n"
-    "  --step auto|two-pass|fused  the time step's kernels (same bits; auto: the backend's faster\n"
-    "                           one, fused on CUDA where every spring of a type shares K, R0, RC)\n"
+    "  --step auto|two-pass|fused|persistent  the time step's kernels (same bits; auto: the\n"
+    "                           backend's faster one, fused on CUDA where every spring of a type\n"
+    "                           shares K, R0, RC; persistent: fused, a batch of steps in one CUDA\n"
+    "                           kernel, for small scenes; the CPU runs it as fused)\n"
     "  --precision float64|mixed  storage of the time step (default float64). mixed: float32\n"
     "                           displacements over float32 reference positions re-taken every\n"
     "                           1000 steps, and float32 velocities; float64 arithmetic; fused\n"
@@ -78,7 +80,8 @@ culsm::Options parse_options(int argc, char** argv) {
       if (st == "auto") opt.step = culsm::StepChoice::automatic;
       else if (st == "two-pass") opt.step = culsm::StepChoice::two_pass;
       else if (st == "fused") opt.step = culsm::StepChoice::fused;
-      else usage_error("--step must be auto, two-pass or fused");
+      else if (st == "persistent") opt.step = culsm::StepChoice::persistent;
+      else usage_error("--step must be auto, two-pass, fused or persistent");
     } else if (a == "--precision") {
       const std::string pr = value();
       if (pr == "float64") opt.precision = culsm::Precision::float64;

@@ -3,6 +3,7 @@
 // costs one launch and no host synchronisation. Determinism: every kernel writes only its own
 // elements; floating-point reductions sum fixed blocks in a fixed tree order (no float atomics);
 // only integer counters use atomics, which are exact.
+#include <cooperative_groups.h>
 #include <cuda_runtime.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <utility>
 #include <map>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "backend/backend.hpp"
@@ -31,6 +33,8 @@ namespace {
 constexpr int kBlock = 256;
 constexpr int kReduceBlock = 256;       // threads per reduction block (power of two)
 constexpr int64_t kMaxGraphSteps = 1000;  // longer batches replay several graphs (same bits)
+// Threads per block of the persistent batch: small blocks spread a small scene over more SMs.
+constexpr int kPersistentBlock = 128;
 
 int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / kBlock); }
 
@@ -50,6 +54,52 @@ template <int D, int W, StepEnd End, bool Mixed>
 __global__ void fused_kernel(KernelData<D> p) {
   const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
   if (i < p.n) fused_particle_body<D, W, End, Mixed>(p, i);
+}
+
+// A whole fused batch in one cooperative launch (StepChoice::persistent): the kernels of
+// enqueue_fused_batch in the same order, each thread striding over particles, with a grid-wide
+// barrier wherever the graph has a kernel boundary that a particle's data crosses (neighbours'
+// positions; the slot flags read by sync_code_body). Same bodies, same bits. Where a step takes
+// a few microseconds the launch gap between graph nodes costs as much as the step; a barrier
+// among co-resident blocks costs less.
+template <int D, int W, bool Mixed>
+__global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(KernelData<D> p, int64_t nsteps) {
+  namespace cg = cooperative_groups;
+  const cg::grid_group grid = cg::this_grid();
+  const KernelData<D> home = p;
+  const int64_t first = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
+  const int64_t stride = static_cast<int64_t>(gridDim.x) * blockDim.x;
+  for (int64_t i = first; i < p.n; i += stride) {
+    initial_body(p, i);
+    if constexpr (Mixed) fold_in_body(p, i);  // particle i's own data only: no barrier between
+  }
+  for (int64_t s = 0; s + 1 < nsteps; ++s) {
+    grid.sync();
+    p.drift = s;
+    for (int64_t i = first; i < p.n; i += stride) fused_particle_body<D, W, StepEnd::fused_next_initial, Mixed>(p, i);
+    for (int c = 0; c < D; ++c) {
+      if constexpr (Mixed) {
+        float* t = p.u[c];
+        p.u[c] = p.un[c];
+        p.un[c] = t;
+      } else {
+        real* t = p.x[c];
+        p.x[c] = p.xn[c];
+        p.xn[c] = t;
+      }
+    }
+  }
+  grid.sync();
+  for (int64_t i = first; i < p.n; i += stride) fused_particle_body<D, W, StepEnd::final_only, Mixed>(p, i);
+  grid.sync();
+  for (int64_t i = first; i < p.n; i += stride) {
+    if constexpr (Mixed) {
+      fold_out_body(p, i, nsteps - 1);
+    } else if (p.x[0] != home.x[0]) {
+      for (int c = 0; c < D; ++c) home.x[c][i] = p.x[c][i];
+    }
+  }
+  for (int64_t s = first; s < p.m; s += stride) sync_code_body(home, s);
 }
 
 template <int D>
@@ -239,6 +289,8 @@ class CudaBackend final : public Backend {
     cudaDeviceProp prop{};
     CULSM_CUDA_CHECK(cudaGetDeviceProperties(&prop, device_));
     name_ = prop.name;
+    sms_ = prop.multiProcessorCount;
+    cooperative_ = prop.cooperativeLaunch != 0;
     CULSM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
   }
   ~CudaBackend() override {
@@ -247,7 +299,8 @@ class CudaBackend final : public Backend {
   }
 
   std::string describe() const override {
-    return "cuda device " + std::to_string(device_) + " (" + name_ + ")" + (fused_ ? " fused" : " two-pass");
+    return "cuda device " + std::to_string(device_) + " (" + name_ + ")" +
+           (persistent_ ? " fused persistent" : fused_ ? " fused" : " two-pass");
   }
 
   std::string memory_report() const override {
@@ -260,6 +313,7 @@ class CudaBackend final : public Backend {
     // The fused step moves about a third of the bytes; it needs per-type spring parameters.
     fused_ = step_ != StepChoice::two_pass && build_slot_model(model_, slots_);
     if (mixed_ && !fused_) throw Error(kExitUsage, kMixedNeedsFused);
+    persistent_ = fused_ && step_ == StepChoice::persistent && cooperative_;
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -326,7 +380,8 @@ class CudaBackend final : public Backend {
     const int64_t longest = mixed_ ? std::min(kMaxGraphSteps, kMixedMaxBatch) : kMaxGraphSteps;
     while (nsteps > 0) {
       const int64_t batch = std::min(nsteps, longest);
-      CULSM_CUDA_CHECK(cudaGraphLaunch(graph_for(batch), stream_));
+      if (persistent_) dispatch([&](auto p) { launch_persistent_any(p, batch); });
+      else CULSM_CUDA_CHECK(cudaGraphLaunch(graph_for(batch), stream_));
       nsteps -= batch;
     }
   }
@@ -566,6 +621,38 @@ class CudaBackend final : public Backend {
     }
   }
 
+  // One cooperative launch per batch; the grid is what fits on the card at once (a cooperative
+  // launch must have every block resident), at most one block per kPersistentBlock particles.
+  template <int D, int W, bool Mixed>
+  void launch_persistent(KernelData<D> p, int64_t nsteps) {
+    const auto kernel = persistent_batch_kernel<D, W, Mixed>;
+    int per_sm = 0;
+    CULSM_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kPersistentBlock, 0));
+    const int64_t wanted = (p.n + kPersistentBlock - 1) / kPersistentBlock;
+    const int blocks = static_cast<int>(std::min<int64_t>(wanted, static_cast<int64_t>(per_sm) * sms_));
+    if (blocks < 1) throw Error(kExitDevice, "the persistent step's kernel fits no block on " + name_);
+    void* args[] = {&p, &nsteps};
+    CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(kernel), blocks, kPersistentBlock,
+                                                 args, 0, stream_));
+  }
+
+  template <int D>
+  void launch_persistent_any(const KernelData<D>& p, int64_t nsteps) {
+    if (p.n == 0) return;
+    auto go = [&](auto width) {
+      constexpr int W = decltype(width)::value;
+      if (mixed_) launch_persistent<D, W, true>(p, nsteps);
+      else launch_persistent<D, W, false>(p, nsteps);
+    };
+    switch (p.width) {
+      case 4: go(std::integral_constant<int, 4>{}); break;
+      case 6: go(std::integral_constant<int, 6>{}); break;
+      case 8: go(std::integral_constant<int, 8>{}); break;
+      case 12: go(std::integral_constant<int, 12>{}); break;
+      default: go(std::integral_constant<int, 0>{}); break;
+    }
+  }
+
   cudaGraphExec_t graph_for(int64_t nsteps) {
     const auto it = graphs_.find(nsteps);
     if (it != graphs_.end()) return it->second;
@@ -628,6 +715,9 @@ class CudaBackend final : public Backend {
   std::array<DeviceBuffer<real>, 3> x_, v_, f_, fs_, xn_;
   std::array<DeviceBuffer<float>, 3> xr_, u_, un_, vm_;  // mixed precision only
   bool fused_ = false;
+  bool persistent_ = false;   // fused batches as one cooperative kernel (StepChoice::persistent)
+  bool cooperative_ = false;  // the device supports cooperative launches
+  int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
   DeviceBuffer<real> type_k_, type_r0_, type_code_;
