@@ -106,6 +106,15 @@ if [ "${CADENCE:-1}" = 1 ]; then
     build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence"
     echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/end_to_end.txt"
   done
+  # Where the wall time goes: the same script without its dumps, and with no steps at all
+  # (process start, CUDA context, reading and bonding the specimen, the stability check).
+  grep -v "^dump" "$scenes/in.cadence" >"$scenes/in.cadence-nodump"
+  { cat "$data.setup"; printf "run 0.1 0\n"; } >"$scenes/in.cadence-setup"
+  for variant in nodump setup; do
+    start=$EPOCHREALTIME
+    build-gpu/bin/culsm --backend cuda --step persistent --quiet "$scenes/in.cadence-$variant"
+    echo "paper cadence wall (persistent, $variant): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" | tee -a "$OUT/end_to_end.txt"
+  done
 fi
 
 if [ "${ENSEMBLE:-256}" != 0 ]; then

@@ -168,21 +168,43 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsThroughFracture) {
   }
 }
 
+TEST(Gpu, PersistentStepGivesTheFusedStepsBitsForEveryBatchLength) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // Runs (so batches) of 1 to 6 steps, the state written after each: odd and even lengths end
+  // on different position buffers, length 1 has no fused step at all.
+  const std::string dir = test::scratch_dir("gpu_persistent_lengths");
+  for (const char* b : {"persistent", "fused"}) fs::create_directories(dir + "/" + b);
+  const auto script = [&](const std::string& out) {
+    std::string s = test::pulled_lattice(dir, out, 41, 23, "leb 1 1 1.05", 0.05);
+    for (int len = 1; len <= 6; ++len) s += "run 0.1 " + std::to_string(len) + "\nwrite_data " + out + "/w." + std::to_string(len) + "\n";
+    return s;
+  };
+  test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
+  test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
+  for (int len = 1; len <= 6; ++len) {
+    const std::string name = "/w." + std::to_string(len);
+    EXPECT_EQ(test::read_file(dir + "/persistent" + name), test::read_file(dir + "/fused" + name))
+        << "after a batch of " << len << " steps";
+  }
+}
+
 TEST(Gpu, PersistentStepStridesOverMoreParticlesThanTheCardHoldsThreads) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
   // 640 x 640 = 410k particles: more than the co-resident threads of a cooperative grid on an
-  // H100/H200 (132 SMs x 2048), so each thread steps several particles per barrier.
+  // H100/H200 (132 SMs x 2048), so each thread steps several particles between barriers.
   const std::string dir = test::scratch_dir("gpu_persistent_large");
   for (const char* b : {"persistent", "fused"}) fs::create_directories(dir + "/" + b);
   const std::string run = "run 0.1 500\n";
-  test::run_script(test::pulled_lattice(dir, dir + "/persistent", 640, 640, "leb 1 1 1.0005", 0.05) + run,
+  test::run_script(test::pulled_lattice(dir, dir + "/persistent", 640, 640, "leb 1 1 1.02", 0.05) + run,
                    BackendChoice::cuda, 1, StepChoice::persistent);
-  test::run_script(test::pulled_lattice(dir, dir + "/fused", 640, 640, "leb 1 1 1.0005", 0.05) + run,
+  test::run_script(test::pulled_lattice(dir, dir + "/fused", 640, 640, "leb 1 1 1.02", 0.05) + run,
                    BackendChoice::cuda, 1, StepChoice::fused);
   for (int step : {250, 500})
     EXPECT_EQ(test::read_file(dir + "/persistent/d." + std::to_string(step)),
               test::read_file(dir + "/fused/d." + std::to_string(step))) << "step " << step;
-  EXPECT_GT(test::read_thermo(dir + "/persistent/thermo.csv").at("broken").back(), 0.0);
+  const auto broken = test::read_thermo(dir + "/persistent/thermo.csv").at("broken");
+  ASSERT_FALSE(broken.empty());
+  EXPECT_GT(broken.back(), 0.0);
 }
 
 TEST(Gpu, SceneThatDoesNotFitIsRefusedBeforeAllocating) {

@@ -217,45 +217,22 @@ class CpuBackend final : public Backend {
     }
   }
 
-  // The fused step (see kernel_data.hpp): drifted positions go to the other buffer, the buffers
-  // swap every step, and the result is copied home when the batch ends on the other one. Mixed:
-  // the displacements ping-pong instead, and the batch folds them into x at its end.
+  // The fused step: one parallel region per batch, the batch written once for CPU and CUDA
+  // (kernel_data.hpp, fused_batch_body); each thread takes one contiguous share of every pass,
+  // as schedule(static) would.
   template <int D, int W, bool Mixed>
   void run_fused_steps(const KernelData<D>& shared, int64_t nsteps) {
-    const int64_t n = shared.n, m = shared.m;
 #pragma omp parallel num_threads(threads_)
     {
-      KernelData<D> p = shared;
-#pragma omp for schedule(static)
-      for (int64_t i = 0; i < n; ++i) initial_body(p, i);
-      if constexpr (Mixed) {
-#pragma omp for schedule(static)
-        for (int64_t i = 0; i < n; ++i) fold_in_body(p, i);
-      }
-      for (int64_t step = 0; step < nsteps; ++step) {
-        if (step + 1 < nsteps) {
-          p.drift = step;
-#pragma omp for schedule(static)
-          for (int64_t i = 0; i < n; ++i) fused_particle_body<D, W, StepEnd::fused_next_initial, Mixed>(p, i);
-          for (int c = 0; c < D; ++c) {
-            if constexpr (Mixed) std::swap(p.u[c], p.un[c]);
-            else std::swap(p.x[c], p.xn[c]);
-          }
-        } else {
-#pragma omp for schedule(static)
-          for (int64_t i = 0; i < n; ++i) fused_particle_body<D, W, StepEnd::final_only, Mixed>(p, i);
-        }
-      }
-      if constexpr (Mixed) {
-#pragma omp for schedule(static)
-        for (int64_t i = 0; i < n; ++i) fold_out_body(p, i, nsteps - 1);
-      } else if (p.x[0] != shared.x[0]) {
-#pragma omp for schedule(static)
-        for (int64_t i = 0; i < n; ++i)
-          for (int c = 0; c < D; ++c) shared.x[c][i] = p.x[c][i];
-      }
-#pragma omp for schedule(static)
-      for (int64_t s = 0; s < m; ++s) sync_code_body(p, s);
+      const int64_t t = omp_get_thread_num(), nt = omp_get_num_threads();
+      const auto share = [t, nt](int64_t count, const auto& fn) {
+        const int64_t chunk = (count + nt - 1) / nt, lo = std::min(count, t * chunk);
+        const int64_t hi = std::min(count, lo + chunk);
+        for (int64_t k = lo; k < hi; ++k) fn(k);
+      };
+      fused_batch_body<D, W, Mixed>(shared, nsteps, share, [] {
+#pragma omp barrier
+      });
     }
   }
 

@@ -344,6 +344,53 @@ CULSM_HD void initial_body(const KernelData<D>& p, int64_t i) {
   }
 }
 
+
+template <typename T>
+CULSM_HD void swap_pointers(T*& a, T*& b) {
+  T* t = a;
+  a = b;
+  b = t;
+}
+
+// One fused batch (initial half step, nsteps - 1 fused steps, a final step) as one parallel
+// region, written once for the backends that run it so: the CPU (OpenMP threads, a barrier
+// between passes) and the CUDA persistent kernel (a cooperative grid, grid.sync()). The graph of
+// the CUDA fused step launches the same passes as separate kernels. share(count, fn) calls fn(k)
+// for the calling thread's k of [0, count); barrier() waits for every thread. A barrier stands
+// wherever a pass reads what another thread wrote: neighbours' positions, and the slot flags
+// that sync_code_body reads. Positions (mixed: displacements) ping-pong between the two buffers
+// and are copied home when the batch ends on the other one; a mixed batch folds in at its start
+// and out at its end (fold_in_body, fold_out_body).
+template <int D, int W, bool Mixed, typename Share, typename Barrier>
+CULSM_HD void fused_batch_body(KernelData<D> p, int64_t nsteps, const Share& share, const Barrier& barrier) {
+  const KernelData<D> home = p;
+  share(p.n, [&](int64_t i) {
+    initial_body(p, i);
+    if constexpr (Mixed) fold_in_body(p, i);  // particle i's own data: no barrier between
+  });
+  for (int64_t s = 0; s + 1 < nsteps; ++s) {
+    barrier();
+    p.drift = s;
+    share(p.n, [&](int64_t i) { fused_particle_body<D, W, StepEnd::fused_next_initial, Mixed>(p, i); });
+    for (int c = 0; c < D; ++c) {
+      if constexpr (Mixed) swap_pointers(p.u[c], p.un[c]);
+      else swap_pointers(p.x[c], p.xn[c]);
+    }
+  }
+  barrier();
+  share(p.n, [&](int64_t i) { fused_particle_body<D, W, StepEnd::final_only, Mixed>(p, i); });
+  barrier();
+  const bool ends_away = !Mixed && p.x[0] != home.x[0];
+  share(p.n, [&](int64_t i) {
+    if constexpr (Mixed) {
+      fold_out_body(p, i, nsteps - 1);
+    } else if (ends_away) {
+      for (int c = 0; c < D; ++c) home.x[c][i] = p.x[c][i];
+    }
+  });
+  share(p.m, [&](int64_t s) { sync_code_body(home, s); });
+}
+
 // Squared length of spring s at the current positions.
 template <int D>
 CULSM_HD real spring_length2(const KernelData<D>& p, int64_t s) {

@@ -56,50 +56,21 @@ __global__ void fused_kernel(KernelData<D> p) {
   if (i < p.n) fused_particle_body<D, W, End, Mixed>(p, i);
 }
 
-// A whole fused batch in one cooperative launch (StepChoice::persistent): the kernels of
-// enqueue_fused_batch in the same order, each thread striding over particles, with a grid-wide
-// barrier wherever the graph has a kernel boundary that a particle's data crosses (neighbours'
-// positions; the slot flags read by sync_code_body). Same bodies, same bits. Where a step takes
-// a few microseconds the launch gap between graph nodes costs as much as the step; a barrier
-// among co-resident blocks costs less.
+// A whole fused batch in one cooperative launch (StepChoice::persistent): fused_batch_body
+// (kernel_data.hpp, the CPU's batch too), each thread striding over the elements of every pass,
+// grid.sync() as its barrier. The graph (enqueue_fused_batch) launches the same passes as one
+// kernel each; where a step takes a few microseconds the gap between graph nodes costs as much
+// as the step, and a barrier among co-resident blocks costs less.
 template <int D, int W, bool Mixed>
 __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(KernelData<D> p, int64_t nsteps) {
   namespace cg = cooperative_groups;
   const cg::grid_group grid = cg::this_grid();
-  const KernelData<D> home = p;
   const int64_t first = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
   const int64_t stride = static_cast<int64_t>(gridDim.x) * blockDim.x;
-  for (int64_t i = first; i < p.n; i += stride) {
-    initial_body(p, i);
-    if constexpr (Mixed) fold_in_body(p, i);  // particle i's own data only: no barrier between
-  }
-  for (int64_t s = 0; s + 1 < nsteps; ++s) {
-    grid.sync();
-    p.drift = s;
-    for (int64_t i = first; i < p.n; i += stride) fused_particle_body<D, W, StepEnd::fused_next_initial, Mixed>(p, i);
-    for (int c = 0; c < D; ++c) {
-      if constexpr (Mixed) {
-        float* t = p.u[c];
-        p.u[c] = p.un[c];
-        p.un[c] = t;
-      } else {
-        real* t = p.x[c];
-        p.x[c] = p.xn[c];
-        p.xn[c] = t;
-      }
-    }
-  }
-  grid.sync();
-  for (int64_t i = first; i < p.n; i += stride) fused_particle_body<D, W, StepEnd::final_only, Mixed>(p, i);
-  grid.sync();
-  for (int64_t i = first; i < p.n; i += stride) {
-    if constexpr (Mixed) {
-      fold_out_body(p, i, nsteps - 1);
-    } else if (p.x[0] != home.x[0]) {
-      for (int c = 0; c < D; ++c) home.x[c][i] = p.x[c][i];
-    }
-  }
-  for (int64_t s = first; s < p.m; s += stride) sync_code_body(home, s);
+  const auto share = [first, stride](int64_t count, const auto& fn) {
+    for (int64_t k = first; k < count; k += stride) fn(k);
+  };
+  fused_batch_body<D, W, Mixed>(p, nsteps, share, [&grid] { grid.sync(); });
 }
 
 template <int D>
