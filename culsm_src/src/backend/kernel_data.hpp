@@ -380,7 +380,9 @@ CULSM_HD void fused_batch_body(KernelData<D> p, int64_t nsteps, const Share& sha
   barrier();
   share(p.n, [&](int64_t i) { fused_particle_body<D, W, StepEnd::final_only, Mixed>(p, i); });
   barrier();
-  const bool ends_away = !Mixed && p.x[0] != home.x[0];
+  // nsteps - 1 swaps: counted, not read off the pointers (nvcc 13 dropped a pointer comparison
+  // here from the persistent kernel, so its batches ended a drift short; bench/RESULTS.md).
+  const bool ends_away = !Mixed && (nsteps - 1) % 2 != 0;
   share(p.n, [&](int64_t i) {
     if constexpr (Mixed) {
       fold_out_body(p, i, nsteps - 1);
