@@ -22,11 +22,11 @@ from imagemech.pipeline.scenes import load_scene
 log = logging.getLogger(__name__)
 
 # "backend" is the engine's own description: "cpu threads 2 [fused]" or
-# "cuda device 0 (NVIDIA H100 80GB HBM3) fused|two-pass".
+# "cuda device 0 (NVIDIA H100 80GB HBM3) fused|fused persistent|two-pass".
 _PROVENANCE = re.compile(r"culsm (?P<version>\S+) commit (?P<commit>\S+) backend (?P<describe>.+?) "
                          r"precision (?P<precision>\S+)")
 _CPU = re.compile(r"^cpu threads (?P<threads>\d+)(?: (?P<step>fused))?$")
-_CUDA = re.compile(r"^cuda device (?P<device>\d+) \((?P<gpu>.*)\) (?P<step>fused|two-pass)$")
+_CUDA = re.compile(r"^cuda device (?P<device>\d+) \((?P<gpu>.*)\) (?:fused (?=persistent))?(?P<step>persistent|fused|two-pass)$")
 
 
 def parse_provenance(line: str) -> dict[str, str]:

@@ -198,6 +198,8 @@ def test_engine_provenance_line():
     assert g == {"version": "0.1.0", "commit": "3b0cf273f410", "backend": "cuda", "device": "0",
                  "gpu": "NVIDIA H100 80GB HBM3", "step": "fused", "precision": "float64"}
     assert runs.parse_provenance("# culsm 0.1.0 commit x backend cpu threads 4 fused precision float64")["step"] == "fused"
+    p = runs.parse_provenance("# culsm 0.1.0 commit x backend cuda device 1 (NVIDIA H200) fused persistent precision mixed")
+    assert (p["backend"], p["device"], p["gpu"], p["step"], p["precision"]) == ("cuda", "1", "NVIDIA H200", "persistent", "mixed")
     assert runs.parse_provenance("nonsense") == {}
 
 

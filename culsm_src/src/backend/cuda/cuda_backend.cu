@@ -35,6 +35,9 @@ constexpr int kReduceBlock = 256;       // threads per reduction block (power of
 constexpr int64_t kMaxGraphSteps = 1000;  // longer batches replay several graphs (same bits)
 // Threads per block of the persistent batch: small blocks spread a small scene over more SMs.
 constexpr int kPersistentBlock = 128;
+// `--step auto` runs the persistent batch up to this size: measured on an H100 it is 1.15x the
+// graph at 12k-47k particles, 1.07x at 1M and 0.97x at 4M (bench/RESULTS.md, fourth session).
+constexpr int64_t kPersistentAutoMaxParticles = 2000000;
 
 int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / kBlock); }
 
@@ -284,7 +287,9 @@ class CudaBackend final : public Backend {
     // The fused step moves about a third of the bytes; it needs per-type spring parameters.
     fused_ = step_ != StepChoice::two_pass && build_slot_model(model_, slots_);
     if (mixed_ && !fused_) throw Error(kExitUsage, kMixedNeedsFused);
-    persistent_ = fused_ && step_ == StepChoice::persistent && cooperative_;
+    persistent_ = fused_ && cooperative_ &&
+                  (step_ == StepChoice::persistent ||
+                   (step_ == StepChoice::automatic && model_.n <= kPersistentAutoMaxParticles));
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
