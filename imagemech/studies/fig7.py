@@ -183,17 +183,25 @@ def combine(measured: Sequence[pd.DataFrame], records: pd.DataFrame) -> pd.DataF
     df.loc[ok, "per_step_us"] = df.loc[ok, "loop_s"] / df.loc[ok, "steps"] * 1e6
     df.loc[ok, "particle_steps_per_s"] = df.loc[ok, "natoms"] * df.loc[ok, "steps"] / df.loc[ok, "loop_s"]
     df.loc[ok, "projected_100k_s"] = projected(df[ok])
-    return df.sort_values(["machine", "variant", "natoms"], na_position="first").reset_index(drop=True)
+    # One host is one run of the timings: this machine's measured rows, or the rows recorded in
+    # one GPU-machine call (same machine, version and date). Host names alone do not tell lent
+    # machines apart (they are often all "vm", like this one).
+    recorded = df["source"] != "measured"
+    df["host"] = df["machine"].astype(str)
+    df.loc[recorded, "host"] = (df.loc[recorded, "machine"].astype(str) + " (recorded, " +
+                                df.loc[recorded, "version"].astype(str) + ", " + df.loc[recorded, "date"].astype(str) + ")")
+    return df.sort_values(["host", "variant", "natoms"], na_position="first").reset_index(drop=True)
 
 
 def speedups(df: pd.DataFrame) -> pd.DataFrame:
-    """Wall-time ratios within one machine and step count: every LAMMPS variant over CuLSM CPU
-    1 thread, CuLSM 2 threads over LAMMPS 2 ranks (4 r0), and the GPU over CuLSM CPU 1 thread."""
+    """Wall-time ratios within one host (see combine) and step count: every LAMMPS variant over
+    CuLSM CPU 1 thread, CuLSM 2 threads over LAMMPS 2 ranks (4 r0), and the GPU over CuLSM CPU 1
+    thread."""
     ok = df[df["status"] == OK]
     pairs = [(f"lammps-r{r}-{nb}", "culsm-cpu-t1") for r in (1, 2) for nb in ("paper4", "paper100")]
     pairs += [("lammps-r2-paper4", "culsm-cpu-t2"), ("culsm-cpu-t1", "culsm-cuda")]
     rows = []
-    for (machine, steps), g in ok.groupby(["machine", "steps"]):
+    for (machine, steps), g in ok.groupby(["host", "steps"]):
         w = g.pivot_table(index=["scene", "natoms"], columns="variant", values="wall_s", aggfunc="first")
         for slow, fast in pairs:
             if slow in w and fast in w:
@@ -213,9 +221,9 @@ def figure(df: pd.DataFrame, path: str) -> None:
     ok = df[df["status"] == OK]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 8), sharex=True, height_ratios=(2, 1.2))
     styles = {"culsm-cpu-t1": "o-", "culsm-cpu-t2": "s-", "culsm-cuda": "*-"}
-    for k, ((machine, steps, variant), g) in enumerate(ok.groupby(["machine", "steps", "variant"])):
+    for k, ((machine, steps, variant), g) in enumerate(ok.groupby(["host", "steps", "variant"])):
         g = g.sort_values("natoms")
-        where = "" if g["source"].iloc[0] == "measured" else f" [{g['device'].iloc[0]}, recorded]"
+        where = "" if g["source"].iloc[0] == "measured" else f" [{g['device'].iloc[0]}, recorded, {g['version'].iloc[0]}]"
         ax1.loglog(g["natoms"], g["wall_s"], styles.get(variant, "^--"), ms=5,
                    label=f"{variant_label(variant)}{where} ({steps} steps)")
     ax1.set_ylabel("wall time (s)")

@@ -231,6 +231,13 @@ def test_records_are_validated_and_speedups_stay_on_one_machine(tmp_path):
     df = fig7.combine([here], rec)
     sp = fig7.speedups(df)
     assert list(zip(sp["slower"], sp["faster"], sp["speedup"])) == [("culsm-cpu-t1", "culsm-cuda", 4.0)]
+    # A GPU machine named like this one ("vm") is still another host: its CPU row pairs with its
+    # GPU row, never with this machine's.
+    here_t1 = here.assign(variant="culsm-cpu-t1", wall_s=3.0)
+    same_name = fig7.read_records(good).assign(machine="vm")
+    sp = fig7.speedups(fig7.combine([here, here_t1], same_name))
+    assert sorted(zip(sp["slower"], sp["faster"], sp["speedup"])) == [("culsm-cpu-t1", "culsm-cuda", 4.0),
+                                                                       ("lammps-r1-paper4", "culsm-cpu-t1", 8.0 / 3.0)]
     assert df.loc[df["variant"] == "lammps-r1-paper4", "projected_100k_s"].item() == pytest.approx(1.0 + 7.0 * 100)
     bad = tmp_path / "bad.csv"
     bad.write_text(good.read_text().replace(",0.5,0.4,", ",-1,0.4,"))
