@@ -9,8 +9,10 @@
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml         # a Slurm cluster
 #
 # The paper does not give the inclusion radius, area fraction, seeds or notch size (its Table 2
-# is an image): the values below are ours. Run time: the LAMMPS runs dominate (the largest takes
-# hours on one rank).
+# is an image): the values below are ours. Run time, measured on a 2-core VM: the seven LAMMPS
+# twins take 5-11 min each on one rank, the CuLSM runs and analyses ~30 min together, and the 28
+# timing runs of Fig. 7 (each alone on the machine) about 2 h, LAMMPS on one rank 150-640 s each:
+# some 3.5 h in all with --cores 2. Interrupted runs resume where they stopped.
 results: results/paper
 
 engine:
