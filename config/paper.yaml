@@ -10,9 +10,9 @@
 #
 # The paper does not give the inclusion radius, area fraction, seeds or notch size (its Table 2
 # is an image): the values below are ours. Run time, measured on a 2-core VM: the seven LAMMPS
-# twins take 5-11 min each on one rank, the CuLSM runs and analyses ~30 min together, and the 28
+# twins 3-12 min each on one rank (51 min in all), the CuLSM runs 0.5-2 min each, and the 28
 # timing runs of Fig. 7 (each alone on the machine) about 2 h, LAMMPS on one rank 150-640 s each:
-# some 3.5 h in all with --cores 2. Interrupted runs resume where they stopped.
+# some 3-3.5 h in all with --cores 2. An interrupted run resumes where it stopped.
 results: results/paper
 
 engine:
