@@ -47,9 +47,17 @@ def timing_scene(scene, steps: int | None):
                                steps=int(steps) if steps else scene.steps)
 
 
+def cores_needed(variant: str, culsm_threads: int) -> int:
+    engine, arg = parse_variant(variant)
+    return int(arg) if engine == "lammps" else (1 if arg == "cuda" else int(culsm_threads))
+
+
 def bench_step(scene_json: str, binary: str, variant: str, result: str, steps: Any = None,
-               culsm_threads: int = 1, method: str = "shiftcut+break", neighbor: str = "paper4") -> None:
-    """Rule ``bench``: one timing run; result JSON with wall time, size and device."""
+               culsm_threads: int = 1, method: str = "shiftcut+break", neighbor: str = "paper4",
+               threads: int | None = None) -> None:
+    """Rule ``bench``: one timing run; result JSON with wall time, size and device. A variant
+    that needs more cores than the job was given (Snakemake caps a job's threads at --cores) is
+    not timed: 4 MPI ranks on 2 cores would time the oversubscription. Its JSON says why."""
     from imagemech.io.thermo import read_loop_times
     from imagemech.lammps import run_lammps_scene
 
@@ -57,6 +65,13 @@ def bench_step(scene_json: str, binary: str, variant: str, result: str, steps: A
     scene = timing_scene(load_scene(scene_json), steps)
     engine, arg = parse_variant(variant)
     Path(result).parent.mkdir(parents=True, exist_ok=True)
+    need = cores_needed(variant, culsm_threads)
+    if threads is not None and threads < need:
+        doc = {"scene": analysis["name"], "variant": variant, "engine": engine, "natoms": analysis["natoms"],
+               "nbonds": analysis["nbonds"], "steps": scene.steps, "status": f"not timed: needs {need} cores, "
+               f"the job had {threads} (--cores)", "machine": platform.node()}
+        Path(result).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+        return
     scratch = Path(tempfile.mkdtemp(prefix=f"bench-{variant}-", dir=Path(result).parent))
     try:
         doc: dict[str, Any] = {"scene": analysis["name"], "variant": variant, "engine": engine,
@@ -74,14 +89,21 @@ def bench_step(scene_json: str, binary: str, variant: str, result: str, steps: A
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     doc["machine"] = platform.node()
+    doc["status"] = "ok"
     Path(result).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
 
 
 def bench_table(results: Sequence[str]) -> pd.DataFrame:
+    """Every timing (status "ok") and every variant left untimed (its status says why)."""
     rows = [json.loads(Path(p).read_text(encoding="utf-8")) for p in results]
     df = pd.DataFrame(rows)
     if df.empty:
         return df
+    if "status" not in df:
+        df["status"] = "ok"
+    df["status"] = df["status"].fillna("ok")
+    if "wall_s" not in df:
+        df["wall_s"] = np.nan
     df["particle_steps_per_s"] = df["natoms"] * df["steps"] / df["wall_s"]
     return df.sort_values(["variant", "natoms"]).reset_index(drop=True)
 
@@ -129,7 +151,8 @@ def bench_table_step(results: Sequence[str], table: str, plot: str) -> None:
     from imagemech.analysis.tables import write_table
 
     df = bench_table([str(p) for p in results])
-    write_table(df, table)
-    bench_figure(df, plot)
-    if not np.isfinite(df["wall_s"]).all():
+    timed = df[df["status"] == "ok"]
+    if not np.isfinite(timed["wall_s"]).all():
         raise ValueError("a timing run reported no wall time")
+    write_table(df, table)
+    bench_figure(timed, plot)

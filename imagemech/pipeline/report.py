@@ -155,9 +155,9 @@ def oscillator_section(name: str, lay: Layout, summary: dict[str, Any]) -> str:
 
 def bench_section(lay: Layout, summary: dict[str, Any]) -> str:
     df = pd.read_csv(lay.bench("walltime.csv"))
-    summary["bench"] = df.to_dict("records")
-    cols = [c for c in ("scene", "variant", "natoms", "steps", "wall_s", "loop_s", "particle_steps_per_s", "device")
-            if c in df.columns]
+    summary["bench"] = df.astype(object).where(df.notna(), None).to_dict("records")  # untimed rows: null, not NaN
+    cols = [c for c in ("scene", "variant", "natoms", "steps", "wall_s", "loop_s", "particle_steps_per_s", "device",
+                        "status") if c in df.columns]
     return img(lay.bench("fig7_walltime.png"), "wall time against particle number (cf. paper Fig. 7)") + table(df, cols)
 
 

@@ -237,6 +237,25 @@ def test_sweep_table_and_figure(tmp_path):
     assert (tmp_path / "s.png").stat().st_size > 1000
 
 
+def test_a_variant_wider_than_the_job_is_not_timed(tmp_path):
+    # 4 MPI ranks in a job Snakemake gave 2 cores would time the oversubscription: the result
+    # says so and nothing runs (no binary, no LAMMPS is needed to get there).
+    cfg = default_cfg()["scenes"]["oscillator"]
+    model.oscillator_step(cfg, str(tmp_path / "osc.data"))
+    scene_json = tmp_path / "scene.json"
+    scene_json.write_text(json.dumps(scenes.oscillator_scene("osc", cfg, str(tmp_path / "osc.data"))))
+    out = tmp_path / "lammps-4.json"
+    bench.bench_step(str(scene_json), "/nonexistent/culsm", "lammps-4", str(out), threads=2)
+    doc = json.loads(out.read_text())
+    assert doc["status"] == "not timed: needs 4 cores, the job had 2 (--cores)" and "wall_s" not in doc
+    timed = tmp_path / "culsm-cpu.json"
+    timed.write_text(json.dumps({**{k: doc[k] for k in ("scene", "natoms", "nbonds", "steps")},
+                                 "variant": "culsm-cpu", "wall_s": 0.5, "status": "ok"}))
+    bench.bench_table_step([str(out), str(timed)], str(tmp_path / "w.csv"), str(tmp_path / "w.png"))
+    table = pd.read_csv(tmp_path / "w.csv")
+    assert list(table["status"]) == ["ok", doc["status"]] and table["wall_s"].isna().tolist() == [False, True]
+
+
 def test_bench_table_and_figure(tmp_path):
     rows = [("a", "culsm-cpu", 100, 0.1), ("a", "lammps-1", 100, 1.0), ("b", "culsm-cpu", 400, 0.3),
             ("b", "lammps-1", 400, 3.0), ("b", "lammps-2", 400, 2.0)]
