@@ -80,7 +80,7 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
   data=$scenes/lat$n.data
   { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$steps"; } >"$scenes/in.$n"
   { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$((steps / 10))"; } >"$scenes/in.$n.cpu"
-  for backend in ${VARIANTS:-two-pass fused mixed paper cpu}; do
+  for backend in ${VARIANTS:-two-pass fused persistent mixed paper cpu}; do
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
       two-pass|fused|persistent) line=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
