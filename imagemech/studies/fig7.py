@@ -201,12 +201,12 @@ def speedups(df: pd.DataFrame) -> pd.DataFrame:
     pairs = [(f"lammps-r{r}-{nb}", "culsm-cpu-t1") for r in (1, 2) for nb in ("paper4", "paper100")]
     pairs += [("lammps-r2-paper4", "culsm-cpu-t2"), ("culsm-cpu-t1", "culsm-cuda")]
     rows = []
-    for (machine, steps), g in ok.groupby(["host", "steps"]):
+    for (host, steps), g in ok.groupby(["host", "steps"]):
         w = g.pivot_table(index=["scene", "natoms"], columns="variant", values="wall_s", aggfunc="first")
         for slow, fast in pairs:
             if slow in w and fast in w:
                 for (scene, natoms), ratio in (w[slow] / w[fast]).dropna().items():
-                    rows.append({"machine": machine, "steps": steps, "scene": scene, "natoms": natoms,
+                    rows.append({"machine": host, "steps": steps, "scene": scene, "natoms": natoms,
                                  "slower": slow, "faster": fast, "speedup": float(ratio)})
     return pd.DataFrame(rows, columns=["machine", "steps", "scene", "natoms", "slower", "faster", "speedup"])
 
@@ -221,7 +221,7 @@ def figure(df: pd.DataFrame, path: str) -> None:
     ok = df[df["status"] == OK]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 8), sharex=True, height_ratios=(2, 1.2))
     styles = {"culsm-cpu-t1": "o-", "culsm-cpu-t2": "s-", "culsm-cuda": "*-"}
-    for k, ((machine, steps, variant), g) in enumerate(ok.groupby(["host", "steps", "variant"])):
+    for k, ((_host, steps, variant), g) in enumerate(ok.groupby(["host", "steps", "variant"])):
         g = g.sort_values("natoms")
         where = "" if g["source"].iloc[0] == "measured" else f" [{g['device'].iloc[0]}, recorded, {g['version'].iloc[0]}]"
         ax1.loglog(g["natoms"], g["wall_s"], styles.get(variant, "^--"), ms=5,

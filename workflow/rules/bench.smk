@@ -21,7 +21,7 @@ rule bench:
         neighbor=config["lammps"]["neighbor"],
     wildcard_constraints:
         variant=r"culsm-cpu|culsm-cuda|lammps-[0-9]+",
-    threads: bench_threads
+    threads: BENCH_THREADS
     resources:
         gpu=lambda wildcards: 1 if wildcards.variant == "culsm-cuda" else 0,
         timing=1,

@@ -1,6 +1,7 @@
 # Config validation, the run plan, paths and input functions shared by all rules.
 import json
 
+from imagemech.pipeline.bench import cores_needed
 from imagemech.pipeline import config as pipeline_config
 from imagemech.pipeline.layout import Layout
 from imagemech.pipeline.report import plan_for_report
@@ -80,16 +81,9 @@ def scene_outputs(name):
     return out
 
 
-def variant_threads(variant):
-    """Cores one timing run uses: one per LAMMPS rank; CuLSM CPU its configured threads."""
-    engine, _, arg = variant.partition("-")
-    return int(arg) if engine == "lammps" else (1 if arg == "cuda" else config["bench"]["culsm_threads"])
-
-
-def bench_threads(wildcards):
-    """Every timing job reserves the cores of the widest variant (Snakemake caps it at --cores), so
-    on a small machine no other job runs beside a timed one and skews it (as rule study_fig7)."""
-    return max([variant_threads(v) for _, v in PLAN.bench] or [1])
+# Every timing job reserves the cores of the widest variant (Snakemake caps it at --cores), so on
+# a small machine no other job runs beside a timed one and skews it (as rule study_fig7).
+BENCH_THREADS = max([cores_needed(v, config["bench"]["culsm_threads"]) for _, v in PLAN.bench] or [1])
 
 
 def report_inputs():
