@@ -38,17 +38,21 @@ engine-tsan:
 	cmake -S . -B build-tsan -DCULSM_CUDA=OFF -DCULSM_SANITIZE=thread -DCMAKE_BUILD_TYPE=RelWithDebInfo
 	cmake --build build-tsan -j$(JOBS) --target culsm_tests
 
+# The workflow targets resume: jobs an interrupted run left incomplete are rerun, finished ones
+# are kept (Snakemake's lock still refuses a second run in the same folder).
+SNAKEMAKE := $(BIN)/snakemake --cores $(CORES) --rerun-incomplete
+
 run: setup
-	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG)
+	$(SNAKEMAKE) --configfile $(CONFIG)
 
 paper: setup
-	$(BIN)/snakemake --cores $(CORES) --configfile config/paper.yaml
+	$(SNAKEMAKE) --configfile config/paper.yaml
 
 sweep: setup
-	$(BIN)/snakemake --cores $(CORES) --configfile config/sweep.yaml
+	$(SNAKEMAKE) --configfile config/sweep.yaml
 
 studies: setup
-	$(BIN)/snakemake studies --cores $(CORES) --configfile config/studies.yaml
+	$(SNAKEMAKE) studies --configfile config/studies.yaml
 
 workflow-lint: setup
 	$(BIN)/snakemake --lint

@@ -70,6 +70,10 @@ prepare() {
   printf "read_restart %s\n" "$ckpt" >"$scenes/in.$1.setup"
 }
 
+# Each run command's "Loop time" also holds its fixed costs (the first capture of a batch's graph,
+# the observations at its ends, fetching the state back: ~0.1 s at 4M particles), which a short
+# run at 4M particles can spend as long on as on its steps. So every specimen runs S steps and
+# then 2S, and the steady rate is the difference: n S / (t_2S - t_S); the 2S run's rate is shown too.
 echo "== throughput: particle-steps/s (notched three-phase lattice, bench/throughput_lattice.py; pulled clamp; no output)"
 scenes=/tmp/culsm-scenes
 mkdir -p "$scenes"
@@ -78,19 +82,23 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
   steps=${spec##*:}
   prepare "$n"
   data=$scenes/lat$n.data
-  { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$steps"; } >"$scenes/in.$n"
-  { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\n" "$((steps / 10))"; } >"$scenes/in.$n.cpu"
+  { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\nrun 0.1 %d\n" "$steps" "$((2 * steps))"; } >"$scenes/in.$n"
+  { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\nrun 0.1 %d\n" "$((steps / 10))" "$((steps / 5))"; } >"$scenes/in.$n.cpu"
   for backend in ${VARIANTS:-two-pass fused persistent mixed paper cpu}; do
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
-      two-pass|fused|persistent) line=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
-      mixed) line=$(build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
-      base) line=$("$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
-      paper) line=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1 | tail -1) ;;
-      cpu) line=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1 | grep -E "Loop time|error" | tail -1) ;;
+      two-pass|fused|persistent) out=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1) ;;
+      mixed) out=$(build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1) ;;
+      base) out=$("$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1) ;;
+      paper) out=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1) ;;
+      cpu) out=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1) ;;
       *) echo "unknown variant $backend"; exit 2 ;;
     esac
-    printf "%-9s %-6s %s\n" "$n" "$backend" "$line" | tee -a "$OUT/throughput.txt"
+    line=$(grep -E "Loop time|error" <<<"$out" | tail -1)
+    # Steady rate from the last two runs (S, 2S steps); the paper scheme runs once and is shown as is.
+    steady=$(sed -n 's/^Loop time of \([0-9.e+-]*\) s.* for \([0-9]*\) steps with \([0-9]*\) particles.*/\1 \2 \3/p' <<<"$out" | tail -2 \
+      | awk 'NR == 1 {t = $1; s = $2} NR == 2 && $1 > t {printf "steady %.4g particle-steps/s (%.3g us/step)", $3 * ($2 - s) / ($1 - t), ($1 - t) / ($2 - s) * 1e6}')
+    printf "%-9s %-10s %s | %s\n" "$n" "$backend" "${steady:-steady n/a}" "$line" | tee -a "$OUT/throughput.txt"
   done
 done
 
@@ -164,15 +172,23 @@ print(f"{sys.argv[3]} particles, {sys.argv[4]} steps: pe {rel('pe'):.2e}, ke {re
 PY
 done
 
-# Where the fused step's time goes at 4M particles: one launch of the step kernel under Nsight
-# Compute (memory throughput against peak, occupancy, what the warps wait for). PROFILE=0 skips.
-if [ "${PROFILE:-1}" = 1 ] && command -v ncu >/dev/null && [ -f "$scenes/in.4000000.setup" ]; then
-  echo "== ncu: one fused step at 4M particles"
-  { cat "$scenes/in.4000000.setup"; printf "run 0.1 30\n"; } >"$scenes/in.profile"
-  ncu --kernel-name regex:fused_kernel --launch-skip 10 --launch-count 1 --section SpeedOfLight \
-    --section Occupancy --section LaunchStats --section MemoryWorkloadAnalysis --section WarpStateStats \
-    build-gpu/bin/culsm --backend cuda --step fused --quiet "$scenes/in.profile" >"$OUT/ncu.txt" 2>&1
-  grep -E "Memory Throughput|DRAM Throughput|Duration|Achieved Occupancy|Theoretical Occupancy|Registers Per|L1/TEX Hit|L2 Hit|Stall|Warp Cycles Per Issued" "$OUT/ncu.txt" | head -30
+# Where the step's time goes: Nsight Compute on one launch of the fused step kernel at 4M and 47k
+# particles and of the persistent batch at 47k (full section set; the clocks left alone, as the
+# device's METHOD.md asks), and the registers and spills of every step kernel. PROFILE=0 skips.
+if [ "${PROFILE:-1}" = 1 ] && command -v ncu >/dev/null; then
+  echo "== ncu: the step kernels"
+  : >"$OUT/ncu.txt"
+  cuobjdump --dump-resource-usage build-gpu/bin/culsm 2>/dev/null | grep -A1 -E "fused_kernel|persistent_batch" \
+    | sed -n 's/.*Function \([^ ]*\):.*/\1/p; s/^\s*\(REG:.*\)/  \1/p' >>"$OUT/ncu.txt"
+  for spec in 4000000:fused_kernel:fused 47000:fused_kernel:fused 47000:persistent_batch:persistent; do
+    IFS=: read -r n kernel step <<<"$spec"
+    [ -f "$scenes/in.$n.setup" ] || continue
+    { cat "$scenes/in.$n.setup"; printf "run 0.1 30\n"; } >"$scenes/in.profile"
+    echo "==== $n particles, $kernel (--step $step)" >>"$OUT/ncu.txt"
+    ncu --clock-control none --kernel-name "regex:$kernel" --launch-skip 3 --launch-count 1 --set full \
+      build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.profile" >>"$OUT/ncu.txt" 2>&1
+  done
+  grep -E "^====|Memory Throughput|DRAM Throughput|Duration|Achieved Occupancy|Theoretical Occupancy|Registers Per|L1/TEX Hit|L2 Hit|Warp Cycles Per Issued|Executed Ipc A|Issue Slots Busy" "$OUT/ncu.txt" | head -60
 fi
 
 # Fig. 7's GPU column: FIG7=DIR holds the composites as scripts (bench/fig7_scenes.py, carried

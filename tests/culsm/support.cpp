@@ -130,4 +130,20 @@ std::string pulled_lattice(const std::string& dir, const std::string& out, int n
   return s.str();
 }
 
+void write_cubic_block(const std::string& path, int nx, int ny, int nz, double jitter) {
+  std::ostringstream data;
+  data.precision(17);
+  data << "cube\n\n" << nx * ny * nz << " atoms\n3 atom types\n\n-1 " << nx << " xlo xhi\n-1 " << ny
+       << " ylo yhi\n-1 " << nz << " zlo zhi\n\nMasses\n\n1 1\n2 1\n3 1\n\nAtoms # atomic\n\n";
+  int id = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        ++id;
+        data << id << " " << (i == 0 ? 2 : i == nx - 1 ? 3 : 1) << " " << i + jitter * ((7 * id) % 5) << " " << j << " "
+             << k << "\n";
+      }
+  write_file(path, data.str());
+}
+
 }  // namespace culsm::test

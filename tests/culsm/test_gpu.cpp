@@ -207,6 +207,35 @@ TEST(Gpu, PersistentStepStridesOverMoreParticlesThanTheCardHoldsThreads) {
   EXPECT_GT(broken.back(), 0.0);
 }
 
+TEST(Gpu, ThreeDimensionalPersistentAndFusedStepsGiveTheCpusBitsThroughFracture) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // A 14 x 7 x 6 simple cubic block, nearest neighbours only (6 slots: the compiled 3D width, so
+  // the register-resident persistent kernel at D = 3), one face held and the opposite one pulled
+  // until springs break: persistent, fused (graph) and the CPU give the same bits.
+  const std::string dir = test::scratch_dir("gpu_3d");
+  test::write_cubic_block(dir + "/cube.data", 14, 7, 6, 0.01);
+  std::string bonds;
+  for (const char* pair : {"1 1", "1 2", "1 3", "2 2", "3 3"}) bonds += std::string("create_bonds ") + pair + " 1 0.9 1.1\n";
+  const auto script = [&](const std::string& out) {
+    fs::create_directories(out);
+    return "read_data " + dir + "/cube.data\n" + bonds + "bond 1 leb 1 1 1.04\nfix 2 0 0 0\nfix 3 0.02 0 0\nthermo 100 " +
+           out + "/thermo.csv\ndump " + out + "/d.%d 500 id x y z vx vy vz\nrun 0.1 3000\n";
+  };
+  const Session ps = test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
+  ASSERT_NE(ps.provenance.find("persistent"), std::string::npos) << ps.provenance;
+  test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
+  test::run_script(script(dir + "/cpu"), BackendChoice::cpu, 2, StepChoice::fused);
+  const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
+  for (const char* other : {"fused", "cpu"}) {
+    EXPECT_EQ(rows(test::read_file(dir + "/persistent/thermo.csv")), rows(test::read_file(dir + "/" + other + "/thermo.csv")))
+        << other;
+    for (int step = 0; step <= 3000; step += 500)
+      EXPECT_EQ(test::read_file(dir + "/persistent/d." + std::to_string(step)),
+                test::read_file(dir + "/" + other + "/d." + std::to_string(step))) << other << " step " << step;
+  }
+  EXPECT_GT(test::read_thermo(dir + "/persistent/thermo.csv").at("broken").back(), 10.0);
+}
+
 TEST(Gpu, SceneThatDoesNotFitIsRefusedBeforeAllocating) {
 #ifndef CULSM_TEST_CUDA_RUNTIME
   GTEST_SKIP() << "built without CUDA";

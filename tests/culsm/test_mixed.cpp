@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "io/errors.hpp"
+#include "scenes.hpp"
 #include "support.hpp"
 
 using namespace culsm;
@@ -72,17 +73,7 @@ TEST(Mixed, ThreeDimensionalEnergiesWithinOneMillionthOfFloat64) {
   // free at rest, one face held and the opposite one pulled. (With the diagonals' R0 = 1 the block
   // collapses violently and is chaotic: a 1e-9 nudge of one particle changes pe by 1e-2.)
   const std::string dir = test::scratch_dir("mixed_3d");
-  std::ostringstream data;
-  data.precision(17);
-  const int nx = 10, ny = 6, nz = 5;
-  data << "cube\n\n" << nx * ny * nz << " atoms\n3 atom types\n\n-1 " << nx << " xlo xhi\n-1 " << ny
-       << " ylo yhi\n-1 " << nz << " zlo zhi\n\nMasses\n\n1 1\n2 1\n3 1\n\nAtoms # atomic\n\n";
-  int id = 0;
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) data << ++id << " " << (i == 0 ? 2 : i == nx - 1 ? 3 : 1) << " " << i << " " << j
-                                        << " " << k << "\n";
-  test::write_file(dir + "/cube.data", data.str());
+  test::write_cubic_block(dir + "/cube.data", 10, 6, 5);
   std::string bonds;
   for (const char* pair : {"1 1", "1 2", "1 3", "2 2", "3 3"})
     bonds += std::string("create_bonds ") + pair + " 1 0.9 1.1\ncreate_bonds " + pair + " 2 1.3 1.5\n";

@@ -60,14 +60,14 @@ TEST(SlotModel, WordsNameEachSlotsNeighbourParametersAndBrokenSprings) {
       }
       EXPECT_EQ(slot_neighbour(i, w), (e & 1) ? fm.si[s] : fm.sj[s]);
       const int32_t set = w & kSlotTypeMask;
-      EXPECT_EQ(slots.type_k[set], fm.k[s]);
-      EXPECT_EQ(slots.type_r0[set], fm.r0[s]);
+      EXPECT_EQ(slots.params[set].k, fm.k[s]);
+      EXPECT_EQ(slots.params[set].r0, fm.r0[s]);
       if (s != 1) {
-        EXPECT_EQ(slots.type_code[set], fm.code[s]);
+        EXPECT_EQ(slots.params[set].code, fm.code[s]);
       }
       EXPECT_EQ((w & kSlotBroken) != 0, s == 1);
     }
-  EXPECT_EQ(slots.type_k.size(), 3u) << "padding, type 1 with type 3, type 2";
+  EXPECT_EQ(slots.params.size(), 3u) << "padding, type 1 with type 3, type 2";
 }
 
 TEST(SlotModel, RefusesWhatOneWordCannotHold) {
@@ -76,7 +76,7 @@ TEST(SlotModel, RefusesWhatOneWordCannotHold) {
   for (size_t s = 0; s < many.size(); ++s) many[s] = static_cast<int32_t>(s + 1);
   FlatModel same = chain(static_cast<int64_t>(many.size()) + 1, many);
   EXPECT_TRUE(build_slot_model(same, slots)) << "128 spring types of one material (an ensemble's)";
-  EXPECT_EQ(slots.type_k.size(), 2u);
+  EXPECT_EQ(slots.params.size(), 2u);
   FlatModel distinct = same;
   for (size_t s = 0; s < many.size(); ++s) distinct.k[s] = 1 + double(s);
   EXPECT_FALSE(build_slot_model(distinct, slots)) << "128 distinct parameter sets";

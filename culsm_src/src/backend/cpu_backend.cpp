@@ -176,9 +176,7 @@ class CpuBackend final : public Backend {
     p.runaway_v2 = model_.runaway_v2;
     if (fused_) {
       p.word = slots_.word.data();
-      p.type_k = slots_.type_k.data();
-      p.type_r0 = slots_.type_r0.data();
-      p.type_code = slots_.type_code.data();
+      p.slot_params = slots_.params.data();
       p.first_slot = slots_.first_slot.data();
       for (int c = 0; c < D; ++c) p.xn[c] = xn_[c].data();
     }
@@ -243,17 +241,9 @@ class CpuBackend final : public Backend {
     for (int64_t i = 0; i < n; ++i) particle_body<D, W, End>(p, i);
   }
 
-  // Adjacency widths of the lattices we generate get a compiled slot count (square 4,
-  // triangular 6, simple cubic 6, FCC 12); anything else runs the generic loop.
   template <int D>
   void run_steps(const KernelData<D>& p, int64_t nsteps) {
-    switch (p.width) {
-      case 4: run_steps_w<D, 4>(p, nsteps); break;
-      case 6: run_steps_w<D, 6>(p, nsteps); break;
-      case 8: run_steps_w<D, 8>(p, nsteps); break;
-      case 12: run_steps_w<D, 12>(p, nsteps); break;
-      default: run_steps_w<D, 0>(p, nsteps); break;
-    }
+    with_width(p.width, [&](auto width) { run_steps_w<D, decltype(width)::value>(p, nsteps); });
   }
 
   template <int D, int W>

@@ -106,14 +106,8 @@ bool build_slot_model(const FlatModel& model, SlotModel& out) {
   if (sets.size() - 1 > static_cast<size_t>(kSlotTypeMask)) return false;
   for (int64_t s = 0; s < model.m; ++s)
     if (std::abs(int64_t{model.sj[s]} - model.si[s]) > kSlotMaxOffset) return false;
-  out.type_k.assign(sets.size(), 0);
-  out.type_r0.assign(sets.size(), 0);
-  out.type_code.assign(sets.size(), 0);
-  for (const auto& [params, index] : sets) {
-    out.type_k[index] = params[0];
-    out.type_r0[index] = params[1];
-    out.type_code[index] = params[2];
-  }
+  out.params.assign(sets.size(), SlotParams{});
+  for (const auto& [params, index] : sets) out.params[index] = SlotParams{params[0], params[1], params[2], 0};
   const int64_t n = model.n, width = model.adj.width;
   out.word.assign(static_cast<size_t>(width * n), slot_word(0, 0, false));
   out.first_slot.assign(static_cast<size_t>(model.m), 0);

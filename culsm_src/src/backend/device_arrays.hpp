@@ -59,7 +59,7 @@ void slice_types(const std::vector<std::array<real, 3>>& reaction, const std::ve
 // input); build_slot_model returns false otherwise and the backend keeps the two-pass step.
 struct SlotModel {
   std::vector<int32_t> word;   // width * n, slot-major; padding: offset 0, type 0 (never engaged)
-  std::vector<real> type_k, type_r0, type_code;  // per parameter set; set 0 is the padding type
+  std::vector<SlotParams> params;  // per parameter set; set 0 is the padding type
   std::vector<int32_t> first_slot;  // m: the flat slot index (slot * n + i) of each spring's first end
 };
 bool build_slot_model(const FlatModel& model, SlotModel& out);

@@ -30,6 +30,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "physics/integrator.hpp"
 #include "physics/precision.hpp"
@@ -55,6 +56,36 @@ CULSM_HD int32_t slot_word(int64_t offset, int32_t spring_type, bool broken) {
 // The neighbour of particle i in the slot (arithmetic right shift keeps the offset's sign).
 CULSM_HD int64_t slot_neighbour(int64_t i, int32_t word) { return i + (word >> kSlotOffsetShift); }
 
+// A parameter set of the fused step (the spring's K, R0 and cutoff code), packed and aligned so
+// a slot's parameters arrive in two 16-byte loads from one address.
+struct alignas(32) SlotParams {
+  real k, r0, code, unused;  // trivial: a __shared__ table of them needs no constructor
+};
+
+// Index arithmetic inside the fused step's bodies: 32-bit on the GPU, where n < 2^31
+// (io/data_file.cpp) lets it form an address in one multiply-add instead of 64-bit adds and
+// shifts; 64-bit on the CPU, where a 32-bit index costs a sign extension per load. Only ever
+// used inside function bodies, so host and device code keep one signature.
+#if defined(__CUDA_ARCH__)
+using BodyIndex = int32_t;
+#else
+using BodyIndex = int64_t;
+#endif
+
+// Adjacency widths of the lattices we generate get a compiled slot count (square 4, triangular
+// 6, simple cubic 6, FCC 12): fn(std::integral_constant<int, W>{}) with W = width for those,
+// W = 0 (the generic loop, width read at run time) for anything else.
+template <typename Fn>
+void with_width(int width, Fn&& fn) {
+  switch (width) {
+    case 4: fn(std::integral_constant<int, 4>{}); break;
+    case 6: fn(std::integral_constant<int, 6>{}); break;
+    case 8: fn(std::integral_constant<int, 8>{}); break;
+    case 12: fn(std::integral_constant<int, 12>{}); break;
+    default: fn(std::integral_constant<int, 0>{}); break;
+  }
+}
+
 template <int D>
 struct KernelData {
   int64_t n = 0;  // particles
@@ -78,11 +109,9 @@ struct KernelData {
   real* fs[D] = {};         // spring force on its first end
   const int32_t* entry = nullptr;  // adjacency, slot-major (model/topology.hpp)
   // Fused step only (SlotModel): per slot its word (slot_word), per parameter set K, R0 and
-  // cutoff code, and the buffer the drifted positions go to.
+  // cutoff code (SlotParams), and the buffer the drifted positions go to.
   int32_t* word = nullptr;
-  const real* type_k = nullptr;
-  const real* type_r0 = nullptr;
-  const real* type_code = nullptr;
+  const SlotParams* slot_params = nullptr;
   const int32_t* first_slot = nullptr;
   real* xn[D] = {};
   // Mixed precision (--precision mixed, fused step only): inside a batch a position is xr + u, a
@@ -138,26 +167,34 @@ CULSM_HD void gather_spring_force(const KernelData<D>& p, int64_t i, real out[D]
 
 enum class StepEnd { final_only, fused_next_initial };
 
-// Particle pass body: forces, damping, final half kick; optionally the next initial half kick and
-// drift (identical arithmetic to running them as separate passes, so batching never changes bits).
-// The rest of a step once particle i's spring force is known: damping, final half kick and, for
-// fused_next_initial, the next initial half kick and drift into `xout` (p.x in place for the
-// two-pass step, p.xn for the fused one).
+// One component of the rest of a step once the spring force is known: damping, the final half
+// kick and, for fused_next_initial, the next initial half kick and drift of x (identical
+// arithmetic to running them as separate passes, so batching never changes bits). Returns the
+// total force, which a step that ends a batch keeps. Every particle update of every backend is this.
+template <StepEnd End>
+CULSM_HD real finish_component(real& x, real& v, real force, real damping, real h, real dt, bool fixed, real vfix) {
+  const real fc = force + damping_force(damping, v);
+  final_integrate(v, fc, h, fixed, vfix);
+  if constexpr (End == StepEnd::fused_next_initial) initial_integrate(x, v, fc, h, dt, fixed, vfix);
+  return fc;
+}
+
+// Particle pass body once particle i's spring force is known: finish_component per component,
+// the drifted position into `xout` (p.x in place for the two-pass step, p.xn for the fused one).
 template <int D, StepEnd End, bool Mixed = false>
-CULSM_HD void finish_particle(const KernelData<D>& p, int64_t i, const real force[D], real* const* xout) {
+CULSM_HD void finish_particle(const KernelData<D>& p, BodyIndex i, const real force[D], real* const* xout) {
+  constexpr bool drifts = End == StepEnd::fused_next_initial;
   const int32_t t = p.type[i];
   const real h = p.half_dt_over_m[t];
   const int32_t mask = p.fixed_mask[t];
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) {
     real vc = Mixed ? real(p.vm[c][i]) : p.v[c][i];
-    const real fc = force[c] + damping_force(p.damping, vc);
+    real xc = !drifts ? real(0) : Mixed ? real(p.u[c][i]) : p.x[c][i];  // x += dt v moves u alike
     const bool fixed = (mask >> c) & 1u;
     const real vfix = p.v_fixed[3 * t + c];
-    final_integrate(vc, fc, h, fixed, vfix);
-    if constexpr (End == StepEnd::fused_next_initial) {
-      real xc = Mixed ? real(p.u[c][i]) : p.x[c][i];  // x += dt v moves the displacement alike
-      initial_integrate(xc, vc, fc, h, p.dt, fixed, vfix);
+    const real fc = finish_component<End>(xc, vc, force[c], p.damping, h, p.dt, fixed, vfix);
+    if constexpr (drifts) {
       if (Mixed && fixed)  // from the batch's first position, not accumulated (fold_out_body)
         xc = (p.x[c][i] - real(p.xr[c][i])) + real(p.drift + 1) * (p.dt * vfix);
       if constexpr (Mixed) p.un[c][i] = static_cast<float>(xc);
@@ -174,7 +211,7 @@ template <int D, int W, StepEnd End>
 CULSM_HD void particle_body(const KernelData<D>& p, int64_t i) {
   real force[D];
   gather_spring_force<D, W>(p, i, force);
-  finish_particle<D, End>(p, i, force, p.x);
+  finish_particle<D, End>(p, static_cast<BodyIndex>(i), force, p.x);
 }
 
 // Component c of x_j - x_i. Mixed: the float32 parts are exact in float64 and so are their
@@ -185,15 +222,38 @@ CULSM_HD real separation(const KernelData<D>& p, int c, int64_t j, real xi, real
   else return p.x[c][j] - xi;
 }
 
+
+// The spring force on a particle from its W slots, summed in slot order (the rounding every
+// backend and step shares): the slots' words w, the separations d to the neighbours, the
+// parameter sets in `table`. Returns the slots whose spring breaks in this evaluation, one bit each.
+template <int D, int W>
+CULSM_HD uint32_t sum_slot_forces(const int32_t w[W], const real d[W][D], const SlotParams* table, real out[D]) {
+  uint32_t breaks = 0;
+  CULSM_UNROLL
+  for (int slot = 0; slot < W; ++slot) {
+    // Loaded here, not with the positions: 6 slots' parameters held across the loop cost ~26
+    // more registers per thread, which the fused kernel pays in occupancy (bench/RESULTS.md).
+    const SlotParams sp = table[w[slot] & kSlotTypeMask];
+    const real code = (w[slot] & kSlotBroken) ? real(0) : sp.code;
+    real r2 = 0;
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) r2 += d[slot][c] * d[slot][c];
+    const real fac = spring_force_factor(sp.k, sp.r0, code, r2);
+    if (next_cutoff_code(code, r2) != code) breaks |= 1u << slot;  // the other end does the same
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) out[c] += fac * d[slot][c];
+  }
+  return breaks;
+}
+
 // Fused step: particle i evaluates its springs (force and breaking rule) from the current
-// positions p.x, in the same slot order as gather_spring_force, so the sums are the same bits.
-// With the width known (W > 0) every load is issued before any arithmetic or store: first the
-// slots' words, then the neighbours' positions, and the broken flags are stored
-// last. A loop that loads, computes and (rarely) stores slot by slot would have to wait for
-// each slot's loads in turn, since a store to p.word may alias the next slot's loads: on a GPU
-// that chain of dependent memory latencies, not bandwidth, bounds the step.
+// positions p.x, in the same slot order as gather_slot_force, so the sums are the same bits.
+// With the width known (W > 0) the slots' words and then the neighbours' positions are loaded
+// before any arithmetic, and the broken flags are stored last: a loop that loads, computes and
+// (rarely) stores slot by slot waits for each slot's loads in turn, since a store to p.word may
+// alias the next slot's loads, and on a GPU that chain of latencies bounds the step.
 template <int D, int W, bool Mixed = false>
-CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) {
+CULSM_HD void gather_slot_force(const KernelData<D>& p, BodyIndex i, real out[D]) {
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) out[c] = 0;
   real xi[D], ui[D];
@@ -203,41 +263,30 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) 
     ui[c] = Mixed ? real(p.u[c][i]) : real(0);
   }
   if constexpr (W > 0) {
+    const BodyIndex n = static_cast<BodyIndex>(p.n);
     int32_t w[W];
     CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) w[slot] = p.word[slot * p.n + i];
+    for (int slot = 0; slot < W; ++slot) w[slot] = p.word[slot * n + i];
     real d[W][D];
     CULSM_UNROLL
     for (int slot = 0; slot < W; ++slot) {
-      const int64_t j = slot_neighbour(i, w[slot]);
+      const BodyIndex j = i + (w[slot] >> kSlotOffsetShift);  // slot_neighbour
       CULSM_UNROLL
       for (int c = 0; c < D; ++c) d[slot][c] = separation<D, Mixed>(p, c, j, xi[c], ui[c]);
     }
-    uint32_t breaks = 0;
-    CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) {
-      const int32_t t = w[slot] & kSlotTypeMask;
-      const real code = (w[slot] & kSlotBroken) ? real(0) : p.type_code[t];
-      real r2 = 0;
-      CULSM_UNROLL
-      for (int c = 0; c < D; ++c) r2 += d[slot][c] * d[slot][c];
-      const real fac = spring_force_factor(p.type_k[t], p.type_r0[t], code, r2);
-      if (next_cutoff_code(code, r2) != code) breaks |= 1u << slot;  // the other end does the same
-      CULSM_UNROLL
-      for (int c = 0; c < D; ++c) out[c] += fac * d[slot][c];
-    }
+    const uint32_t breaks = sum_slot_forces<D, W>(w, d, p.slot_params, out);
     if (breaks != 0) {
       CULSM_UNROLL
       for (int slot = 0; slot < W; ++slot)
-        if ((breaks >> slot) & 1u) p.word[slot * p.n + i] = w[slot] | kSlotBroken;
+        if ((breaks >> slot) & 1u) p.word[slot * n + i] = w[slot] | kSlotBroken;
     }
   } else {
     for (int slot = 0; slot < p.width; ++slot) {
       const int64_t at = slot * p.n + i;
       const int32_t w = p.word[at];
       const int64_t j = slot_neighbour(i, w);
-      const int32_t t = w & kSlotTypeMask;
-      const real code = (w & kSlotBroken) ? real(0) : p.type_code[t];
+      const SlotParams& sp = p.slot_params[w & kSlotTypeMask];
+      const real code = (w & kSlotBroken) ? real(0) : sp.code;
       real d[D];
       real r2 = 0;
       CULSM_UNROLL
@@ -245,7 +294,7 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) 
         d[c] = separation<D, Mixed>(p, c, j, xi[c], ui[c]);
         r2 += d[c] * d[c];
       }
-      const real fac = spring_force_factor(p.type_k[t], p.type_r0[t], code, r2);
+      const real fac = spring_force_factor(sp.k, sp.r0, code, r2);
       if (next_cutoff_code(code, r2) != code) p.word[at] = w | kSlotBroken;
       CULSM_UNROLL
       for (int c = 0; c < D; ++c) out[c] += fac * d[c];
@@ -254,7 +303,7 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, int64_t i, real out[D]) 
 }
 
 template <int D, int W, StepEnd End, bool Mixed = false>
-CULSM_HD void fused_particle_body(const KernelData<D>& p, int64_t i) {
+CULSM_HD void fused_particle_body(const KernelData<D>& p, BodyIndex i) {
   real force[D];
   gather_slot_force<D, W, Mixed>(p, i, force);
   finish_particle<D, End, Mixed>(p, i, force, p.xn);
@@ -310,7 +359,7 @@ CULSM_HD void store_total_force(const KernelData<D>& p, int64_t i, const real fo
 }
 
 template <int D>
-CULSM_HD void fused_force_body(const KernelData<D>& p, int64_t i) {
+CULSM_HD void fused_force_body(const KernelData<D>& p, BodyIndex i) {
   real force[D];
   gather_slot_force<D, 0>(p, i, force);
   store_total_force(p, i, force);
@@ -344,7 +393,6 @@ CULSM_HD void initial_body(const KernelData<D>& p, int64_t i) {
   }
 }
 
-
 template <typename T>
 CULSM_HD void swap_pointers(T*& a, T*& b) {
   T* t = a;
@@ -371,14 +419,16 @@ CULSM_HD void fused_batch_body(KernelData<D> p, int64_t nsteps, const Share& sha
   for (int64_t s = 0; s + 1 < nsteps; ++s) {
     barrier();
     p.drift = s;
-    share(p.n, [&](int64_t i) { fused_particle_body<D, W, StepEnd::fused_next_initial, Mixed>(p, i); });
+    share(p.n, [&](int64_t i) {
+      fused_particle_body<D, W, StepEnd::fused_next_initial, Mixed>(p, static_cast<BodyIndex>(i));
+    });
     for (int c = 0; c < D; ++c) {
       if constexpr (Mixed) swap_pointers(p.u[c], p.un[c]);
       else swap_pointers(p.x[c], p.xn[c]);
     }
   }
   barrier();
-  share(p.n, [&](int64_t i) { fused_particle_body<D, W, StepEnd::final_only, Mixed>(p, i); });
+  share(p.n, [&](int64_t i) { fused_particle_body<D, W, StepEnd::final_only, Mixed>(p, static_cast<BodyIndex>(i)); });
   barrier();
   // nsteps - 1 swaps: counted, not read off the pointers (nvcc 13 dropped a pointer comparison
   // here from the persistent kernel, so its batches ended a drift short; bench/RESULTS.md).

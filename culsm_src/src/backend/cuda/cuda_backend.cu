@@ -53,10 +53,11 @@ __global__ void particle_kernel(KernelData<D> p) {
   if (i < p.n) particle_body<D, W, End>(p, i);
 }
 
+// 32-bit thread index: n < 2^31, and the grid of blocks_for(n) blocks stays below 2^32 threads.
 template <int D, int W, StepEnd End, bool Mixed>
 __global__ void fused_kernel(KernelData<D> p) {
-  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
-  if (i < p.n) fused_particle_body<D, W, End, Mixed>(p, i);
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < p.n) fused_particle_body<D, W, End, Mixed>(p, static_cast<BodyIndex>(i));
 }
 
 // A whole fused batch in one cooperative launch (StepChoice::persistent): fused_batch_body
@@ -76,6 +77,102 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
   fused_batch_body<D, W, Mixed>(p, nsteps, share, [&grid] { grid.sync(); });
 }
 
+// The persistent batch for a scene the card holds at one particle per thread (float64, a compiled
+// width): each thread keeps its particle's position, velocity, slot words and type data in
+// registers for the whole batch and the parameter sets in shared memory, so a step reads only
+// the neighbours' positions and writes its own. After a grid.sync() every other load of the
+// strided kernel goes back to L2, one dependent round trip after another; at 12k-47k particles
+// those, not bandwidth, are the step. Same arithmetic in the same order as fused_batch_body
+// (finish_component, sum_slot_forces), so the same bits.
+template <int D, int W>
+__global__ void __launch_bounds__(kPersistentBlock) resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
+  namespace cg = cooperative_groups;
+  const cg::grid_group grid = cg::this_grid();
+  __shared__ SlotParams table[kSlotTypeMask + 1];
+  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
+  __syncthreads();
+  const uint32_t ui = blockIdx.x * blockDim.x + threadIdx.x;
+  const bool mine = ui < p.n;
+  const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
+  const int32_t n = static_cast<int32_t>(p.n);
+  real x[D], v[D], f[D], h = 0, vfix[D];
+  int32_t mask = 0, w[W];
+  if (mine) {
+    const int32_t t = p.type[i];
+    h = p.half_dt_over_m[t];
+    mask = p.fixed_mask[t];
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot) w[slot] = p.word[slot * n + i];
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) {
+      vfix[c] = p.v_fixed[3 * t + c];
+      x[c] = p.x[c][i];
+      v[c] = p.v[c][i];
+      initial_integrate(x[c], v[c], p.f[c][i], h, p.dt, (mask >> c) & 1u, vfix[c]);  // initial_body
+      p.x[c][i] = x[c];
+    }
+  }
+  real* cur[D];  // positions read this step (home first), and the buffer the step writes
+  real* next[D];
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    cur[c] = p.x[c];
+    next[c] = p.xn[c];
+  }
+  // One evaluation of particle i's springs from the positions in cur; broken flags stay in w.
+  const auto force = [&](real out[D]) {
+    real d[W][D];
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot) {
+      const int32_t j = i + (w[slot] >> kSlotOffsetShift);
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) d[slot][c] = cur[c][j] - x[c];
+    }
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) out[c] = 0;
+    const uint32_t breaks = sum_slot_forces<D, W>(w, d, table, out);
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot)
+      if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
+  };
+  for (int64_t s = 0; s + 1 < nsteps; ++s) {
+    grid.sync();
+    if (mine) {
+      real fs[D];
+      force(fs);
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) {
+        finish_component<StepEnd::fused_next_initial>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
+        next[c][i] = x[c];
+      }
+    }
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) swap_pointers(cur[c], next[c]);
+  }
+  grid.sync();
+  if (mine) {
+    real fs[D];
+    force(fs);
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c)
+      f[c] = finish_component<StepEnd::final_only>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
+  }
+  grid.sync();  // the last step's neighbour reads are done: x may go home
+  if (mine) {
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) {
+      p.x[c][i] = x[c];
+      p.v[c][i] = v[c];
+      p.f[c][i] = f[c];
+    }
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot) p.word[slot * n + i] = w[slot];
+  }
+  grid.sync();
+  const int64_t stride = static_cast<int64_t>(gridDim.x) * blockDim.x;
+  for (int64_t k = ui; k < p.m; k += stride) sync_code_body(p, k);
+}
+
 template <int D>
 __global__ void fold_in_kernel(KernelData<D> p) {
   const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
@@ -90,8 +187,8 @@ __global__ void fold_out_kernel(KernelData<D> p, int64_t drifts) {
 
 template <int D>
 __global__ void fused_force_kernel(KernelData<D> p) {
-  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
-  if (i < p.n) fused_force_body(p, i);
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < p.n) fused_force_body(p, static_cast<BodyIndex>(i));
 }
 
 template <int D>
@@ -314,9 +411,7 @@ class CudaBackend final : public Backend {
     fixed_particles_.upload(model_.fixed_particles, stream_);
     if (fused_) {
       word_.upload(slots_.word, stream_);
-      type_k_.upload(slots_.type_k, stream_);
-      type_r0_.upload(slots_.type_r0, stream_);
-      type_code_.upload(slots_.type_code, stream_);
+      slot_params_.upload(slots_.params, stream_);
       first_slot_.upload(slots_.first_slot, stream_);
     } else {
       for (auto* b : {&word_, &first_slot_}) b->resize(0);
@@ -502,9 +597,7 @@ class CudaBackend final : public Backend {
     p.runaway_v2 = model_.runaway_v2;
     if (fused_) {
       p.word = word_.get();
-      p.type_k = type_k_.get();
-      p.type_r0 = type_r0_.get();
-      p.type_code = type_code_.get();
+      p.slot_params = slot_params_.get();
       p.first_slot = first_slot_.get();
       for (int c = 0; c < D; ++c) p.xn[c] = xn_[c].get();
     }
@@ -588,45 +681,51 @@ class CudaBackend final : public Backend {
 
   template <int D>
   void enqueue_batch_any(const KernelData<D>& p, int64_t nsteps) {
-    switch (p.width) {
-      case 4: enqueue_batch<D, 4>(p, nsteps); break;
-      case 6: enqueue_batch<D, 6>(p, nsteps); break;
-      case 8: enqueue_batch<D, 8>(p, nsteps); break;
-      case 12: enqueue_batch<D, 12>(p, nsteps); break;
-      default: enqueue_batch<D, 0>(p, nsteps); break;
-    }
+    with_width(p.width, [&](auto width) { enqueue_batch<D, decltype(width)::value>(p, nsteps); });
   }
 
-  // One cooperative launch per batch; the grid is what fits on the card at once (a cooperative
-  // launch must have every block resident), at most one block per kPersistentBlock particles.
-  template <int D, int W, bool Mixed>
-  void launch_persistent(KernelData<D> p, int64_t nsteps) {
-    const auto kernel = persistent_batch_kernel<D, W, Mixed>;
+  // Blocks of kPersistentBlock threads of `kernel` one SM holds at once, asked once per kernel.
+  int blocks_per_sm(const void* kernel) {
+    const auto it = blocks_per_sm_.find(kernel);
+    if (it != blocks_per_sm_.end()) return it->second;
     int per_sm = 0;
     CULSM_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kPersistentBlock, 0));
+    blocks_per_sm_.emplace(kernel, per_sm);
+    return per_sm;
+  }
+
+  // One cooperative launch per batch; a cooperative launch must have every block resident. Where
+  // the card holds one thread per particle (float64, a compiled width), the register-resident
+  // kernel; otherwise the strided one, with the grid that fits, at most one block per
+  // kPersistentBlock particles.
+  template <int D, int W, bool Mixed>
+  void launch_persistent(KernelData<D> p, int64_t nsteps) {
     const int64_t wanted = (p.n + kPersistentBlock - 1) / kPersistentBlock;
-    const int blocks = static_cast<int>(std::min<int64_t>(wanted, static_cast<int64_t>(per_sm) * sms_));
+    if constexpr (!Mixed && W > 0) {
+      const void* resident = reinterpret_cast<const void*>(resident_batch_kernel<D, W>);
+      if (wanted <= static_cast<int64_t>(blocks_per_sm(resident)) * sms_) {
+        int nsets = static_cast<int>(slots_.params.size());
+        void* args[] = {&p, &nsteps, &nsets};
+        CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(resident, static_cast<int>(wanted), kPersistentBlock, args, 0,
+                                                     stream_));
+        return;
+      }
+    }
+    const void* kernel = reinterpret_cast<const void*>(persistent_batch_kernel<D, W, Mixed>);
+    const int blocks = static_cast<int>(std::min<int64_t>(wanted, static_cast<int64_t>(blocks_per_sm(kernel)) * sms_));
     if (blocks < 1) throw Error(kExitDevice, "the persistent step's kernel fits no block on " + name_);
     void* args[] = {&p, &nsteps};
-    CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(kernel), blocks, kPersistentBlock,
-                                                 args, 0, stream_));
+    CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(kernel, blocks, kPersistentBlock, args, 0, stream_));
   }
 
   template <int D>
   void launch_persistent_any(const KernelData<D>& p, int64_t nsteps) {
     if (p.n == 0) return;
-    auto go = [&](auto width) {
+    with_width(p.width, [&](auto width) {
       constexpr int W = decltype(width)::value;
       if (mixed_) launch_persistent<D, W, true>(p, nsteps);
       else launch_persistent<D, W, false>(p, nsteps);
-    };
-    switch (p.width) {
-      case 4: go(std::integral_constant<int, 4>{}); break;
-      case 6: go(std::integral_constant<int, 6>{}); break;
-      case 8: go(std::integral_constant<int, 8>{}); break;
-      case 12: go(std::integral_constant<int, 12>{}); break;
-      default: go(std::integral_constant<int, 0>{}); break;
-    }
+    });
   }
 
   cudaGraphExec_t graph_for(int64_t nsteps) {
@@ -696,7 +795,7 @@ class CudaBackend final : public Backend {
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
-  DeviceBuffer<real> type_k_, type_r0_, type_code_;
+  DeviceBuffer<SlotParams> slot_params_;
   DeviceBuffer<int32_t> type_, fixed_mask_, si_, sj_, entry_, fixed_particles_;
   DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, reaction_, stress_, partial_;
   DeviceBuffer<unsigned long long> counter_;
@@ -707,6 +806,7 @@ class CudaBackend final : public Backend {
   std::vector<size_t> spring_first_, particle_first_;  // per part: its first block (and one past the last part)
   DeviceBuffer<BlockRange> spring_blocks_dev_, particle_blocks_dev_;
   std::map<int64_t, cudaGraphExec_t> graphs_;
+  std::map<const void*, int> blocks_per_sm_;
 };
 
 }  // namespace
