@@ -3,7 +3,7 @@
 # suite including the GPU tests, the malformed-input corpus on the CUDA build, and a throughput
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
-#   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent" CADENCE=0 ENSEMBLE=0 narrow it.
+#   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent resident" CADENCE=0 ENSEMBLE=0 narrow it.
 #   FIG7=DIR times the Fig. 7 composites (bench/fig7_scenes.py writes DIR; carry it along).
 #   TESTS=0 skips the tests (a benchmark-only call). $OUT holds at most 8 files (the device tool's limit).
 #   MIXED_ERROR="47000:20000" sizes:steps of the mixed-precision error check.
@@ -84,10 +84,10 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
   data=$scenes/lat$n.data
   { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\nrun 0.1 %d\n" "$steps" "$((2 * steps))"; } >"$scenes/in.$n"
   { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\nrun 0.1 %d\n" "$((steps / 10))" "$((steps / 5))"; } >"$scenes/in.$n.cpu"
-  for backend in ${VARIANTS:-two-pass fused persistent mixed paper cpu}; do
+  for backend in ${VARIANTS:-two-pass fused persistent resident mixed paper cpu}; do
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
-      two-pass|fused|persistent) out=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1) ;;
+      two-pass|fused|persistent|resident) out=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1) ;;
       mixed) out=$(build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1) ;;
       base) out=$("$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1) ;;
       paper) out=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1) ;;
@@ -108,7 +108,7 @@ if [ "${CADENCE:-1}" = 1 ]; then
   data=$scenes/lat47000.data
   { cat "$data.setup"; printf "thermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
     "$scenes" "$scenes"; } >"$scenes/in.cadence"
-  for step in ${CADENCE_STEPS:-two-pass fused persistent}; do
+  for step in ${CADENCE_STEPS:-two-pass fused persistent resident}; do
     rm -f "$scenes"/d.*
     start=$EPOCHREALTIME
     build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence"
@@ -178,12 +178,13 @@ done
 if [ "${PROFILE:-1}" = 1 ] && command -v ncu >/dev/null; then
   echo "== ncu: the step kernels"
   : >"$OUT/ncu.txt"
-  cuobjdump --dump-resource-usage build-gpu/bin/culsm 2>/dev/null | grep -A1 -E "fused_kernel|persistent_batch" \
+  cuobjdump --dump-resource-usage build-gpu/bin/culsm 2>/dev/null | grep -A1 -E "fused_kernel|persistent_batch|resident_batch" \
     | sed -n 's/.*Function \([^ ]*\):.*/\1/p; s/^\s*\(REG:.*\)/  \1/p' >>"$OUT/ncu.txt"
-  for spec in 4000000:fused_kernel:fused 47000:fused_kernel:fused 47000:persistent_batch:persistent; do
+  for spec in 4000000:fused_kernel:fused 47000:fused_kernel:fused 47000:persistent_batch:persistent 47000:resident_batch:resident; do
     IFS=: read -r n kernel step <<<"$spec"
     [ -f "$scenes/in.$n.setup" ] || continue
-    { cat "$scenes/in.$n.setup"; printf "run 0.1 30\n"; } >"$scenes/in.profile"
+    # thermo every 10 steps: batches of 10, so a persistent kernel is launched often enough to skip 3
+    { cat "$scenes/in.$n.setup"; printf "thermo 10 %s/profile.csv\nrun 0.1 100\n" "$scenes"; } >"$scenes/in.profile"
     echo "==== $n particles, $kernel (--step $step)" >>"$OUT/ncu.txt"
     ncu --clock-control none --kernel-name "regex:$kernel" --launch-skip 3 --launch-count 1 --set full \
       build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.profile" >>"$OUT/ncu.txt" 2>&1

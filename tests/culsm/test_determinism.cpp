@@ -101,22 +101,26 @@ TEST(Determinism, FusedStepGivesTheTwoPassStepsBits) {
   EXPECT_GT(test::read_thermo(two + "/thermo.csv").at("broken").back(), 10.0);
 }
 
-TEST(Determinism, PersistentStepRunsAsTheFusedStepOnTheCpu) {
-  // --step persistent is a CUDA launch scheme; the CPU backend runs its arithmetic, the fused
-  // step, and says so in the provenance line rather than naming a kernel it does not have.
+TEST(Determinism, PersistentStepsRunAsTheFusedStepOnTheCpu) {
+  // --step persistent and resident are CUDA launch schemes; the CPU backend runs their
+  // arithmetic, the fused step, and says so in the provenance line rather than naming a kernel it
+  // does not have.
   const std::string dir = test::scratch_dir("det_persistent");
-  const std::string pers = dir + "/persistent", fused = dir + "/fused";
-  fs::create_directories(pers);
+  const std::string fused = dir + "/fused";
   fs::create_directories(fused);
-  const Session s = test::run_script(test::pulled_lattice(dir, pers, 41, 23, kSpring, 0.05) + "run 0.1 1000\n",
-                                     BackendChoice::cpu, 2, StepChoice::persistent);
   test::run_script(test::pulled_lattice(dir, fused, 41, 23, kSpring, 0.05) + "run 0.1 1000\n", BackendChoice::cpu, 2,
                    StepChoice::fused);
-  EXPECT_NE(s.provenance.find("fused"), std::string::npos) << s.provenance;
-  EXPECT_EQ(s.provenance.find("persistent"), std::string::npos) << s.provenance;
-  for (int step = 0; step <= 1000; step += 250) {
-    const std::string name = "/d." + std::to_string(step);
-    EXPECT_EQ(test::read_file(pers + name), test::read_file(fused + name)) << "dump at step " << step;
+  for (const StepChoice step : {StepChoice::persistent, StepChoice::resident}) {
+    const std::string pers = dir + (step == StepChoice::resident ? "/resident" : "/persistent");
+    fs::create_directories(pers);
+    const Session s = test::run_script(test::pulled_lattice(dir, pers, 41, 23, kSpring, 0.05) + "run 0.1 1000\n",
+                                       BackendChoice::cpu, 2, step);
+    EXPECT_NE(s.provenance.find("fused"), std::string::npos) << s.provenance;
+    EXPECT_EQ(s.provenance.find("persistent"), std::string::npos) << s.provenance;
+    for (int k = 0; k <= 1000; k += 250) {
+      const std::string name = "/d." + std::to_string(k);
+      EXPECT_EQ(test::read_file(pers + name), test::read_file(fused + name)) << pers << ": dump at step " << k;
+    }
+    EXPECT_EQ(thermo_rows(pers + "/thermo.csv"), thermo_rows(fused + "/thermo.csv")) << pers;
   }
-  EXPECT_EQ(thermo_rows(pers + "/thermo.csv"), thermo_rows(fused + "/thermo.csv"));
 }

@@ -143,28 +143,32 @@ TEST(Gpu, MixedPrecisionGivesTheCpusMixedBits) {
 
 TEST(Gpu, PersistentStepGivesTheFusedStepsBitsThroughFracture) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
-  // One cooperative kernel per batch against the graph of one kernel per step, in float64 and
-  // mixed precision, through fracture: the same bodies in the same order, so the same bits.
+  // One cooperative kernel per batch (strided, and register-resident) against the graph of one
+  // kernel per step, in float64 and mixed precision (resident runs mixed as persistent), through
+  // fracture: the same arithmetic in the same order, so the same bits.
   const std::string dir = test::scratch_dir("gpu_persistent");
   const std::string run = "run 0.1 2000\n";
+  const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
   for (const Precision pr : {Precision::float64, Precision::mixed}) {
     const std::string tag = pr == Precision::mixed ? "mixed" : "float64";
-    for (const char* b : {"persistent", "fused"}) fs::create_directories(dir + "/" + tag + b);
-    const Session ps = test::run_script(
-        test::pulled_lattice(dir, dir + "/" + tag + "persistent", 41, 23, "leb 1 1 1.05", 0.05) + run,
-        BackendChoice::cuda, 1, StepChoice::persistent, pr);
-    test::run_script(test::pulled_lattice(dir, dir + "/" + tag + "fused", 41, 23, "leb 1 1 1.05", 0.05) + run,
-                     BackendChoice::cuda, 1, StepChoice::fused, pr);
-    ASSERT_NE(ps.provenance.find("persistent"), std::string::npos) << ps.provenance;
-    for (int step = 0; step <= 2000; step += 250) {
-      const std::string name = "/d." + std::to_string(step);
-      EXPECT_EQ(test::read_file(dir + "/" + tag + "persistent" + name), test::read_file(dir + "/" + tag + "fused" + name))
-          << tag << " step " << step;
+    const auto out = [&](const char* b) { return dir + "/" + tag + b; };
+    for (const char* b : {"persistent", "resident", "fused"}) fs::create_directories(out(b));
+    test::run_script(test::pulled_lattice(dir, out("fused"), 41, 23, "leb 1 1 1.05", 0.05) + run, BackendChoice::cuda,
+                     1, StepChoice::fused, pr);
+    for (const StepChoice step : {StepChoice::persistent, StepChoice::resident}) {
+      const char* b = step == StepChoice::resident ? "resident" : "persistent";
+      const Session ps = test::run_script(test::pulled_lattice(dir, out(b), 41, 23, "leb 1 1 1.05", 0.05) + run,
+                                          BackendChoice::cuda, 1, step, pr);
+      const bool resident = step == StepChoice::resident && pr == Precision::float64;
+      ASSERT_NE(ps.provenance.find(resident ? "persistent resident" : "persistent"), std::string::npos) << ps.provenance;
+      for (int s = 0; s <= 2000; s += 250) {
+        const std::string name = "/d." + std::to_string(s);
+        EXPECT_EQ(test::read_file(out(b) + name), test::read_file(out("fused") + name)) << tag << " " << b << " step " << s;
+      }
+      EXPECT_EQ(rows(test::read_file(out(b) + "/thermo.csv")), rows(test::read_file(out("fused") + "/thermo.csv")))
+          << tag << " " << b;
     }
-    const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
-    EXPECT_EQ(rows(test::read_file(dir + "/" + tag + "persistent/thermo.csv")),
-              rows(test::read_file(dir + "/" + tag + "fused/thermo.csv"))) << tag;
-    EXPECT_GT(test::read_thermo(dir + "/" + tag + "persistent/thermo.csv").at("broken").back(), 10.0) << tag;
+    EXPECT_GT(test::read_thermo(out("fused") + "/thermo.csv").at("broken").back(), 10.0) << tag;
   }
 }
 
@@ -173,19 +177,21 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsForEveryBatchLength) {
   // Runs (so batches) of 1 to 6 steps, the state written after each: odd and even lengths end
   // on different position buffers, length 1 has no fused step at all.
   const std::string dir = test::scratch_dir("gpu_persistent_lengths");
-  for (const char* b : {"persistent", "fused"}) fs::create_directories(dir + "/" + b);
+  for (const char* b : {"persistent", "resident", "fused"}) fs::create_directories(dir + "/" + b);
   const auto script = [&](const std::string& out) {
     std::string s = test::pulled_lattice(dir, out, 41, 23, "leb 1 1 1.05", 0.05);
     for (int len = 1; len <= 6; ++len) s += "run 0.1 " + std::to_string(len) + "\nwrite_data " + out + "/w." + std::to_string(len) + "\n";
     return s;
   };
   test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
+  test::run_script(script(dir + "/resident"), BackendChoice::cuda, 1, StepChoice::resident);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
-  for (int len = 1; len <= 6; ++len) {
-    const std::string name = "/w." + std::to_string(len);
-    EXPECT_EQ(test::read_file(dir + "/persistent" + name), test::read_file(dir + "/fused" + name))
-        << "after a batch of " << len << " steps";
-  }
+  for (const char* b : {"persistent", "resident"})
+    for (int len = 1; len <= 6; ++len) {
+      const std::string name = "/w." + std::to_string(len);
+      EXPECT_EQ(test::read_file(dir + "/" + b + name), test::read_file(dir + "/fused" + name))
+          << b << " after a batch of " << len << " steps";
+    }
 }
 
 TEST(Gpu, PersistentStepStridesOverMoreParticlesThanTheCardHoldsThreads) {
@@ -207,11 +213,11 @@ TEST(Gpu, PersistentStepStridesOverMoreParticlesThanTheCardHoldsThreads) {
   EXPECT_GT(broken.back(), 0.0);
 }
 
-TEST(Gpu, ThreeDimensionalPersistentAndFusedStepsGiveTheCpusBitsThroughFracture) {
+TEST(Gpu, ThreeDimensionalPersistentStepsGiveTheCpusBitsThroughFracture) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
   // A 14 x 7 x 6 simple cubic block, nearest neighbours only (6 slots: the compiled 3D width, so
   // the register-resident persistent kernel at D = 3), one face held and the opposite one pulled
-  // until springs break: persistent, fused (graph) and the CPU give the same bits.
+  // until springs break: resident, persistent, fused (graph) and the CPU give the same bits.
   const std::string dir = test::scratch_dir("gpu_3d");
   test::write_cubic_block(dir + "/cube.data", 14, 7, 6, 0.01);
   std::string bonds;
@@ -221,19 +227,20 @@ TEST(Gpu, ThreeDimensionalPersistentAndFusedStepsGiveTheCpusBitsThroughFracture)
     return "read_data " + dir + "/cube.data\n" + bonds + "bond 1 leb 1 1 1.04\nfix 2 0 0 0\nfix 3 0.02 0 0\nthermo 100 " +
            out + "/thermo.csv\ndump " + out + "/d.%d 500 id x y z vx vy vz\nrun 0.1 3000\n";
   };
-  const Session ps = test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
-  ASSERT_NE(ps.provenance.find("persistent"), std::string::npos) << ps.provenance;
+  const Session rs = test::run_script(script(dir + "/resident"), BackendChoice::cuda, 1, StepChoice::resident);
+  ASSERT_NE(rs.provenance.find("persistent resident"), std::string::npos) << rs.provenance;
+  test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
   test::run_script(script(dir + "/cpu"), BackendChoice::cpu, 2, StepChoice::fused);
   const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
-  for (const char* other : {"fused", "cpu"}) {
-    EXPECT_EQ(rows(test::read_file(dir + "/persistent/thermo.csv")), rows(test::read_file(dir + "/" + other + "/thermo.csv")))
+  for (const char* other : {"persistent", "fused", "cpu"}) {
+    EXPECT_EQ(rows(test::read_file(dir + "/resident/thermo.csv")), rows(test::read_file(dir + "/" + other + "/thermo.csv")))
         << other;
     for (int step = 0; step <= 3000; step += 500)
-      EXPECT_EQ(test::read_file(dir + "/persistent/d." + std::to_string(step)),
+      EXPECT_EQ(test::read_file(dir + "/resident/d." + std::to_string(step)),
                 test::read_file(dir + "/" + other + "/d." + std::to_string(step))) << other << " step " << step;
   }
-  EXPECT_GT(test::read_thermo(dir + "/persistent/thermo.csv").at("broken").back(), 10.0);
+  EXPECT_GT(test::read_thermo(dir + "/resident/thermo.csv").at("broken").back(), 10.0);
 }
 
 TEST(Gpu, SceneThatDoesNotFitIsRefusedBeforeAllocating) {

@@ -165,3 +165,13 @@ def test_stress_strain_comparison(tmp_path):
         assert r.rel_l2_stress > prev.rel_l2_stress
         assert r.rel_diff("youngs_modulus") == pytest.approx(scale - 1, rel=1e-9)
         prev = r
+
+
+def test_a_modulus_not_determined_has_no_relative_difference(tmp_path):
+    falling = StressStrainCurve(np.arange(101) * 100, np.linspace(0, 0.05, 101), np.linspace(1.0, 0.5, 101),
+                                28.5, 13.86, "x")
+    res, fig = compare_stress_strain(falling, _curve(), fit_window=(0.002, 0.02))
+    assert res.properties_a.youngs_modulus is None and res.properties_b.youngs_modulus is not None
+    assert np.isnan(res.rel_diff("youngs_modulus")) and np.isfinite(res.rel_diff("tensile_strength"))
+    assert "CuLSM (E not determined)" in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    matplotlib.pyplot.close(fig)

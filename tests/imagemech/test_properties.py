@@ -20,8 +20,9 @@ import pandas as pd
 import pytest
 from lattice_builder import LatticeSpec, triangular_lattice
 
-from imagemech.analysis.properties import (MaterialProperties, StressStrainCurve, clamp_separation, crack_length,
-                                           lattice_cross_section, material_properties, properties_table,
+from imagemech.analysis.properties import (DEFAULT_MIN_FIT_R2, MaterialProperties, StressStrainCurve,
+                                           clamp_separation, crack_length, lattice_cross_section,
+                                           material_properties, modulus_rejection, properties_table,
                                            stress_strain_from_thermo, youngs_modulus)
 from imagemech.analysis.tables import provenance, write_table
 from imagemech.culsm import run_culsm_scene
@@ -100,7 +101,8 @@ def test_properties_of_a_known_curve():
     e_f = p.failure_strain
     area = 0.5 * 0.02 * 0.04 + 0.5 * (0.04 + (0.04 - 4 * (e_f - 0.02))) * (e_f - 0.02)
     assert p.toughness == pytest.approx(area, rel=1e-12)
-    assert np.isnan(p.fracture_energy)
+    assert p.fracture_energy is None and p.fracture_energy_note.startswith("not determined: no crack")
+    assert p.modulus_note is None
 
 
 def test_fracture_energy_is_released_energy_per_crack_length():
@@ -111,6 +113,73 @@ def test_fracture_energy_is_released_energy_per_crack_length():
     assert p.fracture_energy == pytest.approx(0.25 / 5.0)
     with pytest.raises(ValueError, match="crack_length"):
         material_properties(c, fit_window=(0.0, 0.015), thermo=th, crack_length=0.0)
+
+
+def _dynamic(seed: int = 4) -> StressStrainCurve:
+    """The shape of the paper's clamp reactions (results/paper poisson_rho2.5): the grips' start-up
+    reaction (a plateau of rho c v) decaying as springs break, with wave noise on top."""
+    e = np.arange(0, 101) * 1e-4
+    rng = np.random.default_rng(seed)
+    s = 2.1e-6 * np.exp(-e / 5e-3) * (1.0 + 0.03 * rng.standard_normal(e.size))
+    s[0] = 0.0
+    return StressStrainCurve(np.arange(e.size) * 100, e, s, 1545.0, 1585.0, "x")
+
+
+def test_a_noisy_falling_curve_gives_no_modulus():
+    p = material_properties(_dynamic(), fit_window=(1.6e-4, 6.4e-4))
+    assert p.youngs_modulus is None
+    slope, r2 = youngs_modulus(_dynamic(), (1.6e-4, 6.4e-4))
+    assert slope < 0 and r2 < 0.9 and p.fit_r2 == r2  # the fit quality is still reported
+    assert p.modulus_note == modulus_rejection(slope, r2, (1.6e-4, 6.4e-4), DEFAULT_MIN_FIT_R2)
+    assert p.modulus_note.startswith("not determined: the linear fit over strain 0.00016..0.00064 has slope -")
+    assert "slope not positive" in p.modulus_note and "R^2 below 0.9" in p.modulus_note
+    # everything else is still read from the curve
+    assert p.tensile_strength == pytest.approx(_dynamic().stress.max()) and p.toughness > 0
+
+
+@pytest.mark.parametrize("slope, noise, min_r2, reason", [
+    (-2.0, 0.0, 0.9, "(slope not positive)"),         # a perfect fit (R^2 = 1) of a falling curve
+    (0.0, 0.0, 0.9, "(slope not positive)"),          # flat: slope exactly 0, not polyfit's round-off
+    (2.0, 0.05, 0.9, "(R^2 below 0.9)"),              # rising, but mostly noise
+    (2.0, 0.05, 0.0, None),                           # the same, with the check switched off
+    (2.0, 0.0, 1.0, None),                            # exact: passes even R^2 >= 1
+])
+def test_modulus_needs_a_positive_slope_and_a_good_fit(slope, noise, min_r2, reason):
+    e = np.linspace(0.0, 0.01, 51)
+    s = 0.01 + slope * e + noise * np.sin(e * 3000.0)
+    c = StressStrainCurve(np.arange(e.size), e, s, 10.0, 5.0, "x")
+    p = material_properties(c, fit_window=(0.0, 0.01), min_fit_r2=min_r2)
+    if reason is None:
+        assert p.youngs_modulus == youngs_modulus(c, (0.0, 0.01))[0] > 0 and p.modulus_note is None
+    else:
+        assert p.youngs_modulus is None and p.modulus_note.endswith(reason), p.modulus_note
+
+
+def test_a_clean_linear_curve_keeps_its_modulus():
+    e = np.linspace(0.0, 5e-3, 41)
+    E = 2.0 / np.sqrt(3.0) * 1e-3  # 2 K / sqrt 3 for K = 1e-3, through an intercept (the dynamic lag)
+    c = StressStrainCurve(np.arange(e.size) * 100, e, E * e - 3e-7, 100.0, 10.0, "x")
+    p = material_properties(c, fit_window=(1e-3, 4e-3), min_fit_r2=0.999999)
+    assert p.youngs_modulus == pytest.approx(E, rel=1e-12) and p.fit_r2 == pytest.approx(1.0, abs=1e-12)
+    assert p.modulus_note is None
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.5, float("nan")])
+def test_min_fit_r2_outside_0_1_is_refused(bad):
+    with pytest.raises(ValueError, match="min_fit_r2 must be in"):
+        material_properties(_triangle(), fit_window=(0.0, 0.015), min_fit_r2=bad)
+
+
+def test_a_value_not_determined_is_an_empty_cell_with_its_reason(tmp_path):
+    p = material_properties(_dynamic(), fit_window=(1.6e-4, 6.4e-4))
+    out = write_table(properties_table(p, provenance(engine="test")), tmp_path / "props.csv")
+    text = out.read_text()
+    assert "nan" not in text.lower()
+    back = pd.read_csv(out, keep_default_na=False).set_index("quantity")
+    assert back.loc["youngs_modulus", "value"] == "" and back.loc["youngs_modulus", "note"] == p.modulus_note
+    assert back.loc["fracture_energy", "value"] == ""
+    assert back.loc["fracture_energy", "note"].startswith("not determined")
+    assert back.loc["tensile_strength", "note"] == "" and float(back.loc["tensile_strength", "value"]) > 0
 
 
 def test_crack_length_of_a_straight_crack(homogeneous):

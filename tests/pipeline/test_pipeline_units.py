@@ -200,6 +200,9 @@ def test_engine_provenance_line():
     assert runs.parse_provenance("# culsm 0.1.0 commit x backend cpu threads 4 fused precision float64")["step"] == "fused"
     p = runs.parse_provenance("# culsm 0.1.0 commit x backend cuda device 1 (NVIDIA H200) fused persistent precision mixed")
     assert (p["backend"], p["device"], p["gpu"], p["step"], p["precision"]) == ("cuda", "1", "NVIDIA H200", "persistent", "mixed")
+    r = runs.parse_provenance("# culsm 0.1.0 commit x backend cuda device 0 (NVIDIA H100) fused persistent resident "
+                              "precision float64")
+    assert (r["gpu"], r["step"]) == ("NVIDIA H100", "resident")
     assert runs.parse_provenance("nonsense") == {}
 
 

@@ -78,6 +78,8 @@ def test_build_rule_without_binary(tmp_path):
      "scenes.composite.loading.strain_rate: -1 is less than or equal to the minimum of 0"),
     (lambda c: c["scenes"]["bone"]["image"].update(generated="missing"),
      "scenes.bone.image.generated: no image 'missing'"),
+    (lambda c: c["scenes"]["elastic"]["analysis"].update(min_fit_r2="high"),
+     "scenes.elastic.analysis.min_fit_r2: 'high' is not of type 'number'"),
 ])
 def test_config_error_stops_at_once_naming_the_key(mutate, message, tmp_path):
     cfg = yaml.safe_load(CONFIGS["config"].read_text(encoding="utf-8"))

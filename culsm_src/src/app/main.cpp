@@ -23,11 +23,12 @@ constexpr const char* kHelp =
     "  --backend auto|cpu|cuda  where to run (auto: CUDA when a GPU is present)\n"
     "  --threads N              OpenMP threads of the CPU backend (default: one per 2048 particles,\n"
     "                           at most OMP_NUM_THREADS or all cores; results do not depend on it)\n"
-    "  --step auto|two-pass|fused|persistent  the time step's kernels (same bits; auto: the\n"
-    "                           backend's faster one: two-pass on the CPU; on CUDA fused where\n"
-    "                           every spring of a type shares K, R0, RC, persistent (a batch of\n"
-    "                           steps in one kernel) up to 2M particles; the CPU runs persistent\n"
-    "                           as fused)\n"
+    "  --step auto|two-pass|fused|persistent|resident  the time step's kernels (same bits;\n"
+    "                           auto: the backend's faster one: two-pass on the CPU; on CUDA fused\n"
+    "                           where every spring of a type shares K, R0, RC, persistent (a batch\n"
+    "                           of steps in one kernel) up to 2M particles; resident: persistent\n"
+    "                           with each particle's state in registers, float64 scenes the card\n"
+    "                           holds at one thread per particle; the CPU runs both as fused)\n"
     "  --precision float64|mixed  storage of the time step (default float64). mixed: float32\n"
     "                           displacements over float32 reference positions re-taken every\n"
     "                           1000 steps, and float32 velocities; float64 arithmetic; fused\n"
@@ -82,7 +83,8 @@ culsm::Options parse_options(int argc, char** argv) {
       else if (st == "two-pass") opt.step = culsm::StepChoice::two_pass;
       else if (st == "fused") opt.step = culsm::StepChoice::fused;
       else if (st == "persistent") opt.step = culsm::StepChoice::persistent;
-      else usage_error("--step must be auto, two-pass, fused or persistent");
+      else if (st == "resident") opt.step = culsm::StepChoice::resident;
+      else usage_error("--step must be auto, two-pass, fused, persistent or resident");
     } else if (a == "--precision") {
       const std::string pr = value();
       if (pr == "float64") opt.precision = culsm::Precision::float64;

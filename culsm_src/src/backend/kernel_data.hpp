@@ -88,6 +88,7 @@ void with_width(int width, Fn&& fn) {
 
 template <int D>
 struct KernelData {
+  static constexpr int dim = D;
   int64_t n = 0;  // particles
   int64_t m = 0;  // springs (arrays hold m + 1: index m is the zero-force padding spring)
   int width = 0;  // adjacency slots per particle

@@ -371,7 +371,7 @@ class CudaBackend final : public Backend {
 
   std::string describe() const override {
     return "cuda device " + std::to_string(device_) + " (" + name_ + ")" +
-           (persistent_ ? " fused persistent" : fused_ ? " fused" : " two-pass");
+           (resident_ ? " fused persistent resident" : persistent_ ? " fused persistent" : fused_ ? " fused" : " two-pass");
   }
 
   std::string memory_report() const override {
@@ -385,8 +385,9 @@ class CudaBackend final : public Backend {
     fused_ = step_ != StepChoice::two_pass && build_slot_model(model_, slots_);
     if (mixed_ && !fused_) throw Error(kExitUsage, kMixedNeedsFused);
     persistent_ = fused_ && cooperative_ &&
-                  (step_ == StepChoice::persistent ||
+                  (step_ == StepChoice::persistent || step_ == StepChoice::resident ||
                    (step_ == StepChoice::automatic && model_.n <= kPersistentAutoMaxParticles));
+    resident_ = persistent_ && step_ == StepChoice::resident && !mixed_ && fits_resident();
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -694,20 +695,35 @@ class CudaBackend final : public Backend {
     return per_sm;
   }
 
-  // One cooperative launch per batch; a cooperative launch must have every block resident. Where
-  // the card holds one thread per particle (float64, a compiled width), the register-resident
-  // kernel; otherwise the strided one, with the grid that fits, at most one block per
-  // kPersistentBlock particles.
+  // Whether the card holds the loaded scene's resident batch at one thread per particle: a
+  // compiled width and every block co-resident (a cooperative launch needs that).
+  bool fits_resident() {
+    bool fits = false;
+    dispatch([&](auto p) {
+      constexpr int D = decltype(p)::dim;
+      with_width(p.width, [&](auto width) {
+        constexpr int W = decltype(width)::value;
+        if constexpr (W > 0) {
+          const int64_t wanted = (p.n + kPersistentBlock - 1) / kPersistentBlock;
+          fits = wanted <= static_cast<int64_t>(blocks_per_sm(reinterpret_cast<const void*>(resident_batch_kernel<D, W>))) * sms_;
+        }
+      });
+    });
+    return fits;
+  }
+
+  // One cooperative launch per batch; a cooperative launch must have every block resident. The
+  // register-resident kernel where load() chose it (fits_resident); otherwise the strided one,
+  // with the grid that fits, at most one block per kPersistentBlock particles.
   template <int D, int W, bool Mixed>
   void launch_persistent(KernelData<D> p, int64_t nsteps) {
     const int64_t wanted = (p.n + kPersistentBlock - 1) / kPersistentBlock;
     if constexpr (!Mixed && W > 0) {
-      const void* resident = reinterpret_cast<const void*>(resident_batch_kernel<D, W>);
-      if (wanted <= static_cast<int64_t>(blocks_per_sm(resident)) * sms_) {
+      if (resident_) {
         int nsets = static_cast<int>(slots_.params.size());
         void* args[] = {&p, &nsteps, &nsets};
-        CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(resident, static_cast<int>(wanted), kPersistentBlock, args, 0,
-                                                     stream_));
+        CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W>),
+                                                     static_cast<int>(wanted), kPersistentBlock, args, 0, stream_));
         return;
       }
     }
@@ -791,6 +807,7 @@ class CudaBackend final : public Backend {
   std::array<DeviceBuffer<float>, 3> xr_, u_, un_, vm_;  // mixed precision only
   bool fused_ = false;
   bool persistent_ = false;   // fused batches as one cooperative kernel (StepChoice::persistent)
+  bool resident_ = false;     // ... with the particles' state in registers (StepChoice::resident)
   bool cooperative_ = false;  // the device supports cooperative launches
   int sms_ = 0;
   SlotModel slots_;
