@@ -44,7 +44,8 @@ scenes:
   # A small Poisson composite (paper Figs. 4-6) with the paper's three spring types, notched
   # at the bottom, pulled along x; its LAMMPS twin runs the same scene. The strain rate keeps the
   # grips' start-up wave (grip speed / sound speed) well below the stiff springs' 1% breaking
-  # strain; at this size the reaction stress is still dynamic, so its modulus is indicative only.
+  # strain; at this size the reaction stress is still dynamic: its modulus fit is poor (R^2 ~0.5)
+  # and is reported as not determined (analysis.min_fit_r2, default 0.9).
   composite:
     description: Soft inclusions in a stiff matrix, mode-I notch, CuLSM beside LAMMPS.
     generator:

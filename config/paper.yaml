@@ -4,6 +4,8 @@
 # masses 1, dt = 1, strain rate 1e-6 for 100k steps (grip strain 0.1), dumps every 1000 steps,
 # thermo every 100; each beside its matched LAMMPS twin (Figs. 4-6) and timed on CuLSM CPU/GPU and
 # LAMMPS on 1, 2 and 4 ranks (Fig. 7); plus the oscillator of Fig. 3.
+# At this rate the grips' start-up wave dominates the clamp reaction and springs break within a
+# wave transit time, so the modulus fit is poor and reported as not determined (analysis.min_fit_r2).
 #
 #   snakemake --cores 8 --configfile config/paper.yaml                       # one machine
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml         # a Slurm cluster

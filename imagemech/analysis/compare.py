@@ -21,8 +21,8 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from imagemech.analysis.fields import GridField  # noqa: E402
 from imagemech.analysis.fracture import FractureMetrics, fracture_metrics, midpoints  # noqa: E402
-from imagemech.analysis.properties import (MaterialProperties, StressStrainCurve,  # noqa: E402
-                                           material_properties)
+from imagemech.analysis.properties import (DEFAULT_MIN_FIT_R2, MaterialProperties,  # noqa: E402
+                                           StressStrainCurve, material_properties)
 from imagemech.io.datafile import LatticeData  # noqa: E402
 
 FIGURE_NAMES = {
@@ -179,7 +179,10 @@ class StressStrainComparison:
     properties_b: MaterialProperties
 
     def rel_diff(self, name: str) -> float:
+        """|a - b| / |b|; NaN where either engine's value is not determined (None)."""
         va, vb = getattr(self.properties_a, name), getattr(self.properties_b, name)
+        if va is None or vb is None:
+            return float("nan")
         return abs(va - vb) / abs(vb) if vb else abs(va - vb)
 
     @property
@@ -187,9 +190,13 @@ class StressStrainComparison:
         return _agreement(self.rel_l2_stress)
 
 
+def _modulus_label(p: MaterialProperties) -> str:
+    return "E not determined" if p.youngs_modulus is None else f"E = {p.youngs_modulus:.4g}"
+
+
 def compare_stress_strain(ca: StressStrainCurve, cb: StressStrainCurve, *, fit_window: tuple[float, float],
-                          labels: tuple[str, str] = ("CuLSM", "LAMMPS"), failure_fraction: float = 0.1
-                          ) -> tuple[StressStrainComparison, Figure]:
+                          labels: tuple[str, str] = ("CuLSM", "LAMMPS"), failure_fraction: float = 0.1,
+                          min_fit_r2: float = DEFAULT_MIN_FIT_R2) -> tuple[StressStrainComparison, Figure]:
     """Stress-strain curves from clamp reactions and the properties read from each."""
     lo = max(ca.strain.min(), cb.strain.min())
     hi = min(ca.strain.max(), cb.strain.max())
@@ -198,12 +205,12 @@ def compare_stress_strain(ca: StressStrainCurve, cb: StressStrainCurve, *, fit_w
     sb = np.interp(ca.strain[sel], cb.strain[order], cb.stress[order])
     nb = np.linalg.norm(sb)
     rel = float(np.linalg.norm(ca.stress[sel] - sb) / nb) if nb > 0 else float(np.linalg.norm(ca.stress[sel] - sb))
-    pa = material_properties(ca, fit_window=fit_window, failure_fraction=failure_fraction)
-    pb = material_properties(cb, fit_window=fit_window, failure_fraction=failure_fraction)
+    pa = material_properties(ca, fit_window=fit_window, failure_fraction=failure_fraction, min_fit_r2=min_fit_r2)
+    pb = material_properties(cb, fit_window=fit_window, failure_fraction=failure_fraction, min_fit_r2=min_fit_r2)
     res = StressStrainComparison(rel, pa, pb)
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(ca.strain, ca.stress, lw=1.5, label=f"{labels[0]} (E = {pa.youngs_modulus:.4g})")
-    ax.plot(cb.strain, cb.stress, lw=1.5, ls="--", label=f"{labels[1]} (E = {pb.youngs_modulus:.4g})")
+    ax.plot(ca.strain, ca.stress, lw=1.5, label=f"{labels[0]} ({_modulus_label(pa)})")
+    ax.plot(cb.strain, cb.stress, lw=1.5, ls="--", label=f"{labels[1]} ({_modulus_label(pb)})")
     ax.axvspan(*fit_window, color="0.9", zorder=0, label="modulus fit window")
     ax.set_xlabel("engineering strain")
     ax.set_ylabel("stress (force / width)")

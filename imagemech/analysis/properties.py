@@ -119,20 +119,26 @@ def crack_length(data: LatticeData, broken: np.ndarray, axis: str = "x") -> floa
     return float(np.ptp(mid))
 
 
+DEFAULT_MIN_FIT_R2 = 0.9  # the schema's default of analysis.min_fit_r2
+
+
 @dataclass(frozen=True)
 class MaterialProperties:
-    youngs_modulus: float        # slope of a linear fit over fit_window
+    youngs_modulus: float | None  # slope of a linear fit over fit_window; None: not determined (modulus_note)
     fit_window: tuple[float, float]
     fit_r2: float
     tensile_strength: float      # peak stress
     strain_at_peak: float
     toughness: float             # area under the curve up to failure (or the end)
     failure_strain: float        # first strain after the peak with stress < failure_fraction * peak
-    fracture_energy: float       # released elastic energy per crack length (NaN if not given)
+    fracture_energy: float | None  # released elastic energy per crack length; None: no crack (fracture_energy_note)
+    modulus_note: str | None = None          # why youngs_modulus is None
+    fracture_energy_note: str | None = None  # why fracture_energy is None
 
     UNITS = {"youngs_modulus": "energy/length^2", "tensile_strength": "energy/length^2",
              "strain_at_peak": "1", "toughness": "energy/length^2", "failure_strain": "1",
              "fracture_energy": "energy/length", "fit_r2": "1"}
+    NOTES = {"youngs_modulus": "modulus_note", "fracture_energy": "fracture_energy_note"}
 
 
 def youngs_modulus(curve: StressStrainCurve, window: tuple[float, float]) -> tuple[float, float]:
@@ -146,44 +152,73 @@ def youngs_modulus(curve: StressStrainCurve, window: tuple[float, float]) -> tup
     if np.count_nonzero(sel) < 3:
         raise ValueError(f"fewer than 3 points with strain in [{lo}, {hi}]")
     e, s = curve.strain[sel], curve.stress[sel]
+    ss = np.sum((s - s.mean()) ** 2)
+    if ss == 0:  # a constant stress: slope exactly 0 (polyfit would give round-off, 1e-16, of either sign)
+        return 0.0, 1.0
     slope, icpt = np.polyfit(e, s, 1)
     resid = s - (slope * e + icpt)
-    ss = np.sum((s - s.mean()) ** 2)
-    return float(slope), float(1.0 - np.sum(resid**2) / ss) if ss > 0 else 1.0
+    return float(slope), float(1.0 - np.sum(resid**2) / ss)
+
+
+def modulus_rejection(slope: float, r2: float, window: tuple[float, float], min_r2: float) -> str | None:
+    """Why a fitted slope is not a Young's modulus (None: it is one).
+
+    A negative or zero slope is never a stiffness, and a poor fit (a dynamically loaded specimen's
+    clamp reaction is mostly stress waves) gives a number that changes sign with the window: both
+    are reported as not determined rather than as a value.
+    """
+    if not 0.0 <= min_r2 <= 1.0:
+        raise ValueError(f"min_fit_r2 must be in [0, 1], got {min_r2}")
+    why = ([] if slope > 0 else ["slope not positive"]) + ([] if r2 >= min_r2 else [f"R^2 below {min_r2:g}"])
+    if not why:
+        return None
+    return (f"not determined: the linear fit over strain {window[0]:.4g}..{window[1]:.4g} has slope {slope:.3g} "
+            f"and R^2 {r2:.3g} ({'; '.join(why)})")
 
 
 def material_properties(curve: StressStrainCurve, *, fit_window: tuple[float, float],
                         failure_fraction: float = 0.1, thermo: pd.DataFrame | None = None,
-                        crack_length: float | None = None) -> MaterialProperties:
+                        crack_length: float | None = None,
+                        min_fit_r2: float = DEFAULT_MIN_FIT_R2) -> MaterialProperties:
     """E, strength, strain at peak, toughness and (with ``thermo`` and ``crack_length``) G.
+
+    E is None, with ``modulus_note`` saying why, unless the fit has a positive slope and
+    R^2 >= ``min_fit_r2`` (:func:`modulus_rejection`); G is None without a crack.
 
     Fracture energy: (PE at the peak-stress step - PE at failure) / crack_length, the elastic
     energy the crack released per unit crack length (kinetic energy radiated is not subtracted:
     with damping it is dissipated; without, it is part of the release).
     """
-    E, r2 = youngs_modulus(curve, fit_window)
+    slope, r2 = youngs_modulus(curve, fit_window)
+    modulus_note = modulus_rejection(slope, r2, fit_window, min_fit_r2)
     ipk = int(np.argmax(curve.stress))
     after = np.flatnonzero(curve.stress[ipk:] < failure_fraction * curve.stress[ipk])
     ifail = ipk + int(after[0]) if after.size else curve.stress.size - 1
     e, s = curve.strain[: ifail + 1], curve.stress[: ifail + 1]
     toughness = float(np.sum(0.5 * (s[1:] + s[:-1]) * np.diff(e)))
-    G = float("nan")
+    G: float | None = None
+    G_note: str | None = "not determined: no crack (crack length 0, or no energies given)"
     if thermo is not None and crack_length is not None:
         if crack_length <= 0:
             raise ValueError(f"crack_length must be > 0, got {crack_length}")
         pe = thermo.set_index("step")["pe"]
-        G = float((pe.loc[curve.step[ipk]] - pe.loc[curve.step[ifail]]) / crack_length)
-    return MaterialProperties(E, fit_window, r2, float(curve.stress[ipk]), float(curve.strain[ipk]),
-                              toughness, float(curve.strain[ifail]), G)
+        G, G_note = float((pe.loc[curve.step[ipk]] - pe.loc[curve.step[ifail]]) / crack_length), None
+    return MaterialProperties(None if modulus_note else slope, fit_window, r2, float(curve.stress[ipk]),
+                              float(curve.strain[ipk]), toughness, float(curve.strain[ifail]), G,
+                              modulus_note, G_note)
 
 
 def properties_table(props: MaterialProperties, provenance: dict[str, str]) -> pd.DataFrame:
-    """One row per property: quantity, value, unit, then one column per provenance key."""
+    """One row per property: quantity, value, unit, note, then one column per provenance key.
+
+    A quantity not determined has an empty value and its reason in ``note`` (empty otherwise).
+    """
+    fields = asdict(props)
     rows = []
-    for name, value in asdict(props).items():
-        if name == "fit_window":
-            continue
-        rows.append({"quantity": name, "value": value, "unit": MaterialProperties.UNITS.get(name, "")})
+    for name in (k for k in fields if k in MaterialProperties.UNITS):
+        note = fields.get(MaterialProperties.NOTES.get(name, ""))
+        rows.append({"quantity": name, "value": fields[name], "unit": MaterialProperties.UNITS[name],
+                     "note": note or ""})
     df = pd.DataFrame(rows)
     for k, v in provenance.items():
         df[k] = v

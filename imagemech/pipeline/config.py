@@ -209,6 +209,8 @@ def _check_lattice(name: str, s: Mapping[str, Any], images: Mapping[str, Any]) -
     window = s["analysis"]["fit_window"]
     if window is not None and not window[0] < window[1]:
         raise ConfigError(f"{at}.analysis.fit_window: needs lo < hi, got {window}")
+    if math.isnan(s["analysis"]["min_fit_r2"]):  # .nan passes the schema's range (NaN compares false)
+        raise ConfigError(f"{at}.analysis.min_fit_r2: needs a number in [0, 1], got nan")
     if s["checks"]["oscillator_error"] is not None:
         raise ConfigError(f"{at}.checks.oscillator_error: only an oscillator scene has it")
     if s["checks"]["energy_rel_diff"] is not None and not s["outputs"]["lammps_twin"]:

@@ -49,6 +49,14 @@ def fit_window(curve, thermo: pd.DataFrame, analysis: Mapping[str, Any]) -> tupl
     return lo, hi
 
 
+def min_fit_r2(analysis: Mapping[str, Any]) -> float:
+    """The scene's analysis.min_fit_r2; the schema default for a scene.json written before the key
+    existed (so finished runs can be re-read without re-simulating them)."""
+    from imagemech.analysis.properties import DEFAULT_MIN_FIT_R2
+
+    return float(analysis.get("min_fit_r2", DEFAULT_MIN_FIT_R2))
+
+
 def modulus_reference(analysis: Mapping[str, Any]) -> float | None:
     """2 K11 / sqrt(3): Young's modulus of an all-phase-1 triangular lattice (None otherwise)."""
     if analysis.get("k11") is None or analysis.get("lattice") != "triangular":
@@ -108,7 +116,10 @@ def crack_figure(initial, broken: np.ndarray, x: np.ndarray, title: str, path: s
     plt.close(fig)
 
 
-def curve_figure(curve, window: tuple[float, float], E: float, icpt: float, props, path: str, ref: float | None) -> None:
+def curve_figure(curve, window: tuple[float, float], slope: float, icpt: float, props, path: str,
+                 ref: float | None) -> None:
+    """The curve, the modulus fit over ``window`` (dash-dotted red and labelled rejected when the
+    fit gave no modulus) and the reference slope through the same intercept."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -117,7 +128,11 @@ def curve_figure(curve, window: tuple[float, float], E: float, icpt: float, prop
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(curve.strain, curve.stress, lw=1.4, label="CuLSM")
     e = np.linspace(window[0], window[1], 10)
-    ax.plot(e, E * e + icpt, "k--", lw=1, label=f"fit E = {E:.4g}")
+    if props.youngs_modulus is not None:
+        ax.plot(e, slope * e + icpt, "k--", lw=1, label=f"fit E = {props.youngs_modulus:.4g}")
+    else:
+        ax.plot(e, slope * e + icpt, "-.", color="C3", alpha=0.6, lw=1,
+                label=f"fit rejected (slope {slope:.3g}, R² {props.fit_r2:.3g}): E not determined")
     if ref is not None:
         ax.plot(e, ref * e + icpt, ":", color="0.4", lw=1, label=f"2K11/sqrt(3) = {ref:.4g}")
     ax.axvspan(*window, color="0.92", zorder=0)
@@ -151,11 +166,12 @@ def properties_step(scene_json: str, thermo: str, initial: str, final: str, dump
     broken_final = broken_from_data(data0, read_data(final))
     length = crack_length(data0, broken_final, analysis["axis"])
     props = material_properties(curve, fit_window=window, failure_fraction=analysis["failure_fraction"],
-                                thermo=th if length > 0 else None, crack_length=length if length > 0 else None)
+                                thermo=th if length > 0 else None, crack_length=length if length > 0 else None,
+                                min_fit_r2=min_fit_r2(analysis))
     sel = (curve.strain >= window[0]) & (curve.strain <= window[1])
-    icpt = float(np.polyfit(curve.strain[sel], curve.stress[sel], 1)[1])
+    slope, icpt = (float(v) for v in np.polyfit(curve.strain[sel], curve.stress[sel], 1))
     ref = modulus_reference(analysis)
-    ratio = props.youngs_modulus / ref if ref else None
+    ratio = props.youngs_modulus / ref if (ref and props.youngs_modulus is not None) else None
     run_doc = json.loads(Path(run).read_text(encoding="utf-8"))
     prov = provenance(culsm=run_doc.get("provenance", ""), data_sha256=_sha256(initial),
                       seeds=json.dumps(analysis.get("seeds", {}), sort_keys=True))
@@ -163,7 +179,7 @@ def properties_step(scene_json: str, thermo: str, initial: str, final: str, dump
     df["crack_length"] = length
     write_table(df, table)
     write_table(pd.DataFrame({"step": curve.step, "strain": curve.strain, "stress": curve.stress}), curve_table)
-    curve_figure(curve, window, props.youngs_modulus, icpt, props, plot, ref)
+    curve_figure(curve, window, slope, icpt, props, plot, ref)
 
     step = analysis.get("crack_step")
     if step is not None:
@@ -183,12 +199,18 @@ def properties_step(scene_json: str, thermo: str, initial: str, final: str, dump
     tol = analysis["checks"].get("modulus_ratio_tolerance")
     check = None
     if tol is not None:
-        if ratio is None:
+        if ref is None:
             raise ValueError(f"{analysis['name']}: modulus_ratio_tolerance needs a triangular lattice with a (1,1) spring")
-        check = {"name": "modulus_ratio", "value": ratio, "tolerance": tol, "passed": bool(abs(ratio - 1.0) <= tol)}
+        if ratio is None:  # a modulus that was not measured fails its check, with the reason
+            check = {"name": "modulus_ratio", "value": None, "tolerance": tol, "passed": False,
+                     "note": f"Young's modulus {props.modulus_note}"}
+        else:
+            check = {"name": "modulus_ratio", "value": ratio, "tolerance": tol, "passed": bool(abs(ratio - 1.0) <= tol)}
     doc = {"properties": {k: v for k, v in props.__dict__.items()}, "fit_window": list(window),
-           "fit_intercept": icpt, "modulus_reference": ref, "modulus_ratio": ratio, "crack_length": length,
+           "fit_intercept": icpt if props.youngs_modulus is not None else None, "modulus_reference": ref,
+           "modulus_ratio": ratio, "crack_length": length,
            "broken_final": int(broken_final.sum()), "crack": crack_info, "natoms": analysis["natoms"],
            "nbonds": analysis["nbonds"], "steps_run": int(th["step"].iloc[-1]), "halted": bool(run_doc.get("halted")),
            "final_strain": float(curve.strain[-1]), "check": check}
-    Path(result).write_text(json.dumps(doc, indent=2, default=float) + "\n", encoding="utf-8")
+    # allow_nan=False: a quantity not measured is null with a note, and a NaN left anywhere stops here
+    Path(result).write_text(json.dumps(doc, indent=2, default=float, allow_nan=False) + "\n", encoding="utf-8")

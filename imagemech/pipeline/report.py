@@ -20,6 +20,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
+from imagemech.analysis.properties import MaterialProperties
 from imagemech.pipeline.config import strain_label
 from imagemech.pipeline.layout import Layout
 
@@ -69,6 +70,35 @@ def table(rows: list[Mapping[str, Any]] | pd.DataFrame, columns: list[str] | Non
 
 # --- per-scene sections --------------------------------------------------------------------------
 
+NOT_DETERMINED = "not determined"
+
+
+def _note(p: Mapping[str, Any], key: str) -> str:
+    """The reason a quantity is missing (a properties.json from before the notes existed has none)."""
+    return p.get(key) or "not determined (no reason recorded)"
+
+
+def properties_html(props: Mapping[str, Any], run: Mapping[str, Any]) -> str:
+    """The scene's properties; a quantity not determined reads "not determined" with its reason."""
+    p = props["properties"]
+
+    def row(quantity: str, value: Any, note_key: str | None = None) -> dict[str, Any]:
+        # None, or NaN in a properties.json of an older run: not determined
+        missing = note_key is not None and (value is None or not np.isfinite(value))
+        return {"quantity": quantity, "value": NOT_DETERMINED if missing else value,
+                "note": _note(p, note_key).removeprefix(NOT_DETERMINED + ": ") if missing else ""}
+
+    rows = [row(k.replace("_", " "), p[k], MaterialProperties.NOTES.get(k)) for k in
+            ("youngs_modulus", "fit_r2", "tensile_strength", "strain_at_peak", "toughness", "failure_strain",
+             "fracture_energy")]
+    ratio = row("modulus / (2 K11 / sqrt 3)", props["modulus_ratio"])
+    if props["modulus_ratio"] is None and props["modulus_reference"] is not None:
+        ratio.update(value=NOT_DETERMINED, note="the modulus is not determined")
+    rows += [ratio, row("springs broken at the end", props["broken_final"]), row("steps run", props["steps_run"]),
+             row(f"CuLSM wall time ({run['backend']}), s", run["wall_s"])]
+    return table(rows, ["quantity", "value", "note"] if any(r["note"] for r in rows) else ["quantity", "value"])
+
+
 def lattice_section(name: str, info: Mapping[str, Any], lay: Layout, summary: dict[str, Any]) -> str:
     out: list[str] = []
     run = _json(lay.run("culsm", "run.json", name))
@@ -93,20 +123,13 @@ def lattice_section(name: str, info: Mapping[str, Any], lay: Layout, summary: di
                    f"{fmt(props['fit_window'][1])}"))
     out.append(img(lay.stage("properties", "crack.png", name),
                    f"crack pattern at grip strain {fmt(props['crack']['strain'])} (cf. paper Fig. 5)"))
-    p = props["properties"]
-    rows = [{"quantity": k.replace("_", " "), "value": p[k]} for k in
-            ("youngs_modulus", "fit_r2", "tensile_strength", "strain_at_peak", "toughness", "failure_strain",
-             "fracture_energy")]
-    rows += [{"quantity": "modulus / (2 K11 / sqrt 3)", "value": props["modulus_ratio"]},
-             {"quantity": "springs broken at the end", "value": props["broken_final"]},
-             {"quantity": "steps run", "value": props["steps_run"]},
-             {"quantity": f"CuLSM wall time ({run['backend']}), s", "value": run["wall_s"]}]
-    out.append(table(rows))
-    if p["fit_r2"] < 0.9:
-        out.append('<p class="note">The modulus fit is poor (R² ' + fmt(p["fit_r2"]) + '): the clamp reaction is '
-                   "dominated by stress waves (a small specimen pulled fast: the grips' start-up reaction is about "
-                   "rho c v), so this modulus is indicative only; a slower rate, a larger specimen or light damping "
-                   "gives a quasi-static curve.</p>")
+    out.append(properties_html(props, run))
+    if props["properties"]["youngs_modulus"] is None:
+        out.append('<p class="note">Young\'s modulus ' + html.escape(_note(props["properties"], "modulus_note"))
+                   + ". A poor or negative fit usually means the clamp reaction is dominated by stress waves (a "
+                   "specimen pulled fast: the grips' start-up reaction is about rho c v, and springs break within "
+                   "a wave transit time); a slower rate, a larger specimen or light damping gives a quasi-static "
+                   "curve.</p>")
     if info["twin"]:
         cmp_doc = _json(lay.stage("compare", "compare.json", name))
         lrun = _json(lay.run("lammps", "run.json", name))
@@ -163,7 +186,7 @@ def bench_section(lay: Layout, summary: dict[str, Any]) -> str:
 
 def sweep_section(lay: Layout, summary: dict[str, Any]) -> str:
     df = pd.read_csv(lay.sweep("table.csv"))
-    summary["sweep"] = df.to_dict("records")
+    summary["sweep"] = df.to_dict("records")  # empty cells (not determined) become null in report_step
     return img(lay.sweep("sweep.png"), "properties over the grid", wide=True) + table(df)
 
 
@@ -204,8 +227,9 @@ def build(results: str, plan: Mapping[str, Any], provenance: str, title: str,
     checks = [{"scene": n, **c} for n, s in summary["scenes"].items() for c in s["checks"]]
     summary["checks"] = checks
     summary["all_checks_passed"] = all(c["passed"] for c in checks)
-    head = "<h2 id=\"checks\">Checks</h2>" + (table(checks, ["scene", "name", "value", "tolerance", "passed"])
-                                               if checks else '<p class="note">no checks configured</p>')
+    cols = ["scene", "name", "value", "tolerance", "passed"] + (["note"] if any(c.get("note") for c in checks) else [])
+    head = "<h2 id=\"checks\">Checks</h2>" + (table(checks, cols) if checks
+                                               else '<p class="note">no checks configured</p>')
     if summary["notes"]:
         head += "".join(f'<p class="note">{html.escape(n)}</p>' for n in summary["notes"])
     body = head + "".join(f'<h2 id="{sid}">{html.escape(t)}</h2>\n{b}\n' for sid, t, b in sections)
@@ -218,12 +242,25 @@ def build(results: str, plan: Mapping[str, Any], provenance: str, title: str,
     return page, summary
 
 
+def _nulls(v: Any) -> Any:
+    """``v`` with every non-finite float as None: the summary mirrors results, and a value that
+    was not measured (an empty table cell read back as NaN, an older file's NaN) is JSON null."""
+    if isinstance(v, dict):
+        return {k: _nulls(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_nulls(x) for x in v]
+    if isinstance(v, (float, np.floating)) and not np.isfinite(v):
+        return None
+    return v
+
+
 def report_step(inputs: Any, provenance: str, template: str, html_out: str, summary_out: str, results: str,
                 plan: Mapping[str, Any], title: str) -> None:
     """Rule ``report``: RESULTS/report/report.html and summary.json."""
     page, summary = build(results, plan, provenance, title, template)
     Path(html_out).write_text(page, encoding="utf-8")
-    Path(summary_out).write_text(json.dumps(summary, indent=2, default=float) + "\n", encoding="utf-8")
+    Path(summary_out).write_text(json.dumps(_nulls(summary), indent=2, default=float, allow_nan=False) + "\n",
+                                 encoding="utf-8")
 
 
 def plan_for_report(plan) -> dict[str, Any]:

@@ -19,15 +19,18 @@ def sweep_table(points: Mapping[str, Mapping[str, Any]], results: Sequence[str])
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
         row: dict[str, Any] = {"scene": scene, **points[scene]}
         row.update({k: doc["properties"][k] for k in PROPERTIES})
-        row.update({"modulus_ratio": doc["modulus_ratio"], "natoms": doc["natoms"], "broken_final": doc["broken_final"],
-                    "halted": doc["halted"], "final_strain": doc["final_strain"]})
+        # a modulus not determined is an empty cell (None), its reason in modulus_note
+        row.update({"modulus_ratio": doc["modulus_ratio"], "modulus_note": doc["properties"].get("modulus_note"),
+                    "natoms": doc["natoms"], "broken_final": doc["broken_final"], "halted": doc["halted"],
+                    "final_strain": doc["final_strain"]})
         rows.append(row)
     return pd.DataFrame(rows)
 
 
 def sweep_figure(df: pd.DataFrame, axes_labels: Sequence[str], path: str) -> None:
     """For each axis with more than one value: mean (and spread over the other axes) of modulus,
-    strength and toughness; a log axis where the values span a decade or more."""
+    strength and toughness; a log axis where the values span a decade or more. Points whose
+    modulus was not determined are left out of its mean, and counted in its label."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -40,7 +43,8 @@ def sweep_figure(df: pd.DataFrame, axes_labels: Sequence[str], path: str) -> Non
         numeric = pd.api.types.is_numeric_dtype(df[label])
         for i, prop in enumerate(props):
             ax = axes[i, j]
-            g = df.groupby(label)[prop].agg(["mean", "min", "max"]).sort_index()
+            values = df[prop].astype(float)  # None (not determined) -> NaN, which the mean skips
+            g = values.groupby(df[label]).agg(["mean", "min", "max"]).sort_index()
             x = g.index.to_numpy(dtype=float) if numeric else np.arange(len(g), dtype=float)
             ax.errorbar(x, g["mean"], yerr=[g["mean"] - g["min"], g["max"] - g["mean"]], fmt="o-", capsize=3)
             if numeric and x.min() > 0 and x.max() / x.min() >= 10:
@@ -50,7 +54,9 @@ def sweep_figure(df: pd.DataFrame, axes_labels: Sequence[str], path: str) -> Non
             if i == len(props) - 1:
                 ax.set_xlabel(label)
             if j == 0:
-                ax.set_ylabel(prop.replace("_", " "), fontsize=8)
+                missing = int(df[prop].isna().sum())
+                note = f"\n({missing} of {len(df)} not determined)" if missing else ""
+                ax.set_ylabel(prop.replace("_", " ") + note, fontsize=8)
     fig.suptitle("Sweep: mean over the other axes, bars from min to max", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110, bbox_inches="tight")

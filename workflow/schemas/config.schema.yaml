@@ -407,6 +407,7 @@ $defs:
             description: Strain window of the modulus fit (null - 20% to 80% of the strain at the first broken spring).
             default: null
           failure_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: Failure is the first strain after the peak with stress below this fraction of the peak., default: 0.1}
+          min_fit_r2: {type: number, minimum: 0, maximum: 1, description: "The modulus is reported only if its linear fit has a positive slope and at least this R^2; otherwise it is null (not determined) with the reason, and a modulus_ratio_tolerance check fails.", default: 0.9}
       checks:
         type: object
         description: Acceptance checks shown in the report (and asserted by the tests).
