@@ -79,13 +79,24 @@ def compare_step(scene_json: str, culsm_thermo: str, lammps_thermo: str, initial
     table = pd.DataFrame(rows, columns=["metric", "value"])
     table["scene"] = analysis["name"]
     write_table(table, metrics)
-    before = max(en.max_rel_pe_before_break, en.max_rel_ke_before_break)
-    tol = analysis["checks"].get("energy_rel_diff")
+    before, check = energy_check(max(en.max_rel_pe_before_break, en.max_rel_ke_before_break),
+                                 analysis["checks"].get("energy_rel_diff"))
     doc = {"metrics": {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in rows},
-           "energy_rel_diff_before_break": before, "fracture_at": where,
-           "check": None if tol is None else {"name": "energy_rel_diff", "value": before, "tolerance": tol,
-                                             "passed": bool(np.isfinite(before) and before <= tol)}}
-    Path(result).write_text(json.dumps(doc, indent=2, default=float) + "\n", encoding="utf-8")
+           "energy_rel_diff_before_break": before, "fracture_at": where, "check": check}
+    Path(result).write_text(json.dumps(doc, indent=2, default=float, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def energy_check(before: float, tol: float | None) -> tuple[float | None, dict[str, Any] | None]:
+    """The pre-fracture energy difference (None where no thermo row precedes the first break)
+    and its check: a difference that could not be measured fails, with the reason, never passes."""
+    value = float(before) if np.isfinite(before) else None
+    if tol is None:
+        return value, None
+    check: dict[str, Any] = {"name": "energy_rel_diff", "value": value, "tolerance": tol,
+                             "passed": value is not None and value <= tol}
+    if value is None:
+        check["note"] = "no thermo row before the first break: the energies cannot be compared before fracture"
+    return value, check
 
 
 # --- fields (Fig. 6) ---------------------------------------------------------------------------

@@ -271,3 +271,17 @@ def test_bench_table_and_figure(tmp_path):
     df = pd.read_csv(tmp_path / "w.csv")
     assert df.loc[df["variant"] == "culsm-cpu", "particle_steps_per_s"].tolist() == [1e6, 400 * 1000 / 0.3]
     assert bench.variant_label("lammps-2") == "LAMMPS 2 ranks" and bench.variant_label("culsm-cuda").endswith("GPU")
+
+
+def test_an_energy_difference_that_cannot_be_measured_fails_its_check():
+    from imagemech.pipeline.compare import energy_check
+
+    value, check = energy_check(3e-11, 1e-6)
+    assert value == 3e-11 and check["passed"] and "note" not in check
+    assert not energy_check(2e-6, 1e-6)[1]["passed"]
+    # fracture before the first shared thermo row: nothing to compare, so null and a failed check
+    value, check = energy_check(float("nan"), 1e-6)
+    assert value is None and check["value"] is None and check["passed"] is False
+    assert "before the first break" in check["note"]
+    json.dumps(check, allow_nan=False)
+    assert energy_check(float("nan"), None) == (None, None)
