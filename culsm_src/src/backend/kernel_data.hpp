@@ -62,10 +62,11 @@ struct alignas(32) SlotParams {
   real k, r0, code, unused;  // trivial: a __shared__ table of them needs no constructor
 };
 
-// Index arithmetic inside the fused step's bodies: 32-bit on the GPU, where n < 2^31
+// Particle index of the fused step's bodies: 32-bit on the GPU, where n < 2^31
 // (io/data_file.cpp) lets it form an address in one multiply-add instead of 64-bit adds and
-// shifts; 64-bit on the CPU, where a 32-bit index costs a sign extension per load. Only ever
-// used inside function bodies, so host and device code keep one signature.
+// shifts; 64-bit on the CPU, where a 32-bit index costs a sign extension per load. The bodies'
+// signatures thus differ between nvcc's host and device passes, which is sound because each pass
+// only calls them from its own code: no __global__ signature uses it.
 #if defined(__CUDA_ARCH__)
 using BodyIndex = int32_t;
 #else
@@ -222,7 +223,6 @@ CULSM_HD real separation(const KernelData<D>& p, int c, int64_t j, real xi, real
   if constexpr (Mixed) return (real(p.xr[c][j]) - xi) + (real(p.u[c][j]) - ui);
   else return p.x[c][j] - xi;
 }
-
 
 // The spring force on a particle from its W slots, summed in slot order (the rounding every
 // backend and step shares): the slots' words w, the separations d to the neighbours, the

@@ -40,6 +40,8 @@ constexpr int kPersistentBlock = 128;
 constexpr int64_t kPersistentAutoMaxParticles = 2000000;
 
 int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / kBlock); }
+// Blocks of a persistent batch at one thread per particle (before capping at what fits).
+int64_t persistent_blocks_for(int64_t n) { return (n + kPersistentBlock - 1) / kPersistentBlock; }
 
 template <int D>
 __global__ void spring_kernel(KernelData<D> p) {
@@ -704,8 +706,8 @@ class CudaBackend final : public Backend {
       with_width(p.width, [&](auto width) {
         constexpr int W = decltype(width)::value;
         if constexpr (W > 0) {
-          const int64_t wanted = (p.n + kPersistentBlock - 1) / kPersistentBlock;
-          fits = wanted <= static_cast<int64_t>(blocks_per_sm(reinterpret_cast<const void*>(resident_batch_kernel<D, W>))) * sms_;
+          const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W>);
+          fits = persistent_blocks_for(p.n) <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_;
         }
       });
     });
@@ -717,7 +719,7 @@ class CudaBackend final : public Backend {
   // with the grid that fits, at most one block per kPersistentBlock particles.
   template <int D, int W, bool Mixed>
   void launch_persistent(KernelData<D> p, int64_t nsteps) {
-    const int64_t wanted = (p.n + kPersistentBlock - 1) / kPersistentBlock;
+    const int64_t wanted = persistent_blocks_for(p.n);
     if constexpr (!Mixed && W > 0) {
       if (resident_) {
         int nsets = static_cast<int>(slots_.params.size());
