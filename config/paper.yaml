@@ -5,7 +5,8 @@
 # thermo every 100; each beside its matched LAMMPS twin (Figs. 4-6) and timed on CuLSM CPU/GPU and
 # LAMMPS on 1, 2 and 4 ranks (Fig. 7); plus the oscillator of Fig. 3.
 # At this rate the grips' start-up wave dominates the clamp reaction and springs break within a
-# wave transit time, so the modulus fit is poor and reported as not determined (analysis.min_fit_r2).
+# wave transit time, so the modulus fit is poor and reported as not determined (analysis.min_fit_r2),
+# and the peak search skips that first transit (analysis.startup_transits).
 #
 #   snakemake --cores 8 --configfile config/paper.yaml                       # one machine
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml         # a Slurm cluster

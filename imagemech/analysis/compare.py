@@ -196,8 +196,11 @@ def _modulus_label(p: MaterialProperties) -> str:
 
 def compare_stress_strain(ca: StressStrainCurve, cb: StressStrainCurve, *, fit_window: tuple[float, float],
                           labels: tuple[str, str] = ("CuLSM", "LAMMPS"), failure_fraction: float = 0.1,
-                          min_fit_r2: float = DEFAULT_MIN_FIT_R2) -> tuple[StressStrainComparison, Figure]:
-    """Stress-strain curves from clamp reactions and the properties read from each."""
+                          min_fit_r2: float = DEFAULT_MIN_FIT_R2,
+                          startup_steps: int = 0) -> tuple[StressStrainComparison, Figure]:
+    """Stress-strain curves from clamp reactions and the properties read from each
+    (:func:`~imagemech.analysis.properties.material_properties`, with the same fit window and
+    start-up transient for both)."""
     lo = max(ca.strain.min(), cb.strain.min())
     hi = min(ca.strain.max(), cb.strain.max())
     sel = (ca.strain >= lo) & (ca.strain <= hi)
@@ -205,8 +208,8 @@ def compare_stress_strain(ca: StressStrainCurve, cb: StressStrainCurve, *, fit_w
     sb = np.interp(ca.strain[sel], cb.strain[order], cb.stress[order])
     nb = np.linalg.norm(sb)
     rel = float(np.linalg.norm(ca.stress[sel] - sb) / nb) if nb > 0 else float(np.linalg.norm(ca.stress[sel] - sb))
-    pa = material_properties(ca, fit_window=fit_window, failure_fraction=failure_fraction, min_fit_r2=min_fit_r2)
-    pb = material_properties(cb, fit_window=fit_window, failure_fraction=failure_fraction, min_fit_r2=min_fit_r2)
+    pa, pb = (material_properties(c, fit_window=fit_window, failure_fraction=failure_fraction, min_fit_r2=min_fit_r2,
+                                  startup_steps=startup_steps) for c in (ca, cb))
     res = StressStrainComparison(rel, pa, pb)
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(ca.strain, ca.stress, lw=1.5, label=f"{labels[0]} ({_modulus_label(pa)})")

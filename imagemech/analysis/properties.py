@@ -12,7 +12,7 @@ two reactions' magnitudes along the axis, (f_left - f_right) / 2 / width, positi
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -119,6 +119,38 @@ def crack_length(data: LatticeData, broken: np.ndarray, axis: str = "x") -> floa
     return float(np.ptp(mid))
 
 
+def longitudinal_wave_speed(data: LatticeData, stiffness: Mapping[int, float], axis: str = "x",
+                            exclude_types: Sequence[int] = ()) -> float:
+    """Fastest long-wavelength longitudinal wave along ``axis``: the maximum over particles i of
+
+        c_i = sqrt( sum_j K_ij r_ij^2 n_ij^4 / (2 m_i) ),   n_ij the bond direction's ``axis`` cosine,
+
+    the Born (Cauchy) longitudinal modulus C_aaaa = sum_j K r^2 n^4 / (2 A) of the site's springs over
+    its density m / A. For a homogeneous Bravais lattice of central springs this is exact (triangular,
+    nearest neighbours: a sqrt(9 K / 8 m); square with diagonals: a sqrt((K1 + K2) / m)) and, its
+    acoustic branch being concave, no wave packet travels faster. For a composite, the maximum over
+    sites is the stiffest, lightest phase's speed: an upper bound, so L / c is a lower bound on the
+    time any signal needs to cross a length L. ``stiffness`` maps bond type to K; particles of
+    ``exclude_types`` (prescribed clamps, whose mass does not set a wave) are left out.
+    """
+    a = "xyz".index(axis)
+    bi = data.bond_indices()
+    if bi.size == 0:
+        raise ValueError(f"{data.source}: no springs, so no wave speed")
+    missing = sorted(set(np.unique(data.bond_types).tolist()) - set(int(k) for k in stiffness))
+    if missing:
+        raise ValueError(f"{data.source}: no spring constant for bond types {missing}")
+    k = np.array([float(stiffness[int(t)]) for t in data.bond_types])
+    d = data.x[bi[:, 1]] - data.x[bi[:, 0]]
+    r2 = np.einsum("ij,ij->i", d, d)
+    w = k * d[:, a] ** 4 / np.where(r2 > 0, r2, 1.0)  # K r^2 n^4 = K d_a^4 / r^2
+    per_site = np.bincount(bi[:, 0], w, data.natoms) + np.bincount(bi[:, 1], w, data.natoms)
+    keep = ~np.isin(data.types, np.asarray(exclude_types, dtype=np.int64))
+    if not keep.any():
+        raise ValueError(f"{data.source}: every particle is of an excluded type")
+    return float(np.sqrt(np.max(per_site[keep] / (2.0 * data.mass_per_atom()[keep]))))
+
+
 DEFAULT_MIN_FIT_R2 = 0.9  # the schema's default of analysis.min_fit_r2
 
 
@@ -126,19 +158,22 @@ DEFAULT_MIN_FIT_R2 = 0.9  # the schema's default of analysis.min_fit_r2
 class MaterialProperties:
     youngs_modulus: float | None  # slope of a linear fit over fit_window; None: not determined (modulus_note)
     fit_window: tuple[float, float]
-    fit_r2: float
-    tensile_strength: float      # peak stress
-    strain_at_peak: float
+    fit_r2: float | None          # None: fewer than 3 points in the window
+    tensile_strength: float | None  # peak stress after the start-up transient; None: no row after it (strength_note)
+    strain_at_peak: float | None
     toughness: float             # area under the curve up to failure (or the end)
-    failure_strain: float        # first strain after the peak with stress < failure_fraction * peak
-    fracture_energy: float | None  # released elastic energy per crack length; None: no crack (fracture_energy_note)
+    failure_strain: float | None  # first strain after the peak with stress < failure_fraction * peak
+    fracture_energy: float | None  # released elastic energy per crack length; None: not determined (fracture_energy_note)
     modulus_note: str | None = None          # why youngs_modulus is None
     fracture_energy_note: str | None = None  # why fracture_energy is None
+    strength_note: str | None = None         # why tensile_strength is None, or what the peak search left out
 
     UNITS = {"youngs_modulus": "energy/length^2", "tensile_strength": "energy/length^2",
              "strain_at_peak": "1", "toughness": "energy/length^2", "failure_strain": "1",
              "fracture_energy": "energy/length", "fit_r2": "1"}
-    NOTES = {"youngs_modulus": "modulus_note", "fracture_energy": "fracture_energy_note"}
+    NOTES = {"youngs_modulus": "modulus_note", "fracture_energy": "fracture_energy_note",
+             "tensile_strength": "strength_note", "strain_at_peak": "strength_note",
+             "failure_strain": "strength_note"}
 
 
 def youngs_modulus(curve: StressStrainCurve, window: tuple[float, float]) -> tuple[float, float]:
@@ -176,24 +211,68 @@ def modulus_rejection(slope: float, r2: float, window: tuple[float, float], min_
             f"and R^2 {r2:.3g} ({'; '.join(why)})")
 
 
+def _fit_modulus(curve: StressStrainCurve, window: tuple[float, float],
+                 min_r2: float) -> tuple[float | None, float | None, str | None]:
+    """(E or None, R^2 or None, why E is None): a window with too few points is not determined."""
+    if not 0.0 <= min_r2 <= 1.0:
+        raise ValueError(f"min_fit_r2 must be in [0, 1], got {min_r2}")
+    n = int(np.count_nonzero((curve.strain >= window[0]) & (curve.strain <= window[1])))
+    if n < 3:
+        return None, None, (f"not determined: {n} thermo row{'s' * (n != 1)} with strain in "
+                            f"{window[0]:.4g}..{window[1]:.4g}, a linear fit needs 3")
+    slope, r2 = youngs_modulus(curve, window)
+    why = modulus_rejection(slope, r2, window, min_r2)
+    return (None if why else slope), r2, why
+
+
+def _peak(curve: StressStrainCurve, startup_steps: int) -> tuple[int | None, str | None]:
+    """Index of the peak stress at or after ``startup_steps`` steps from the curve's start, and a note.
+
+    Until the waves the two grips launch have crossed the specimen, its clamp reaction is the
+    impedance of a suddenly moved grip (about rho c v), not the material's response: at a high
+    loading rate that start-up reaction is the largest stress of the run and breaks springs
+    next to the grips. So the peak is searched after it; the note says when a larger start-up
+    reaction was left out (or that nothing is left after it).
+    """
+    if startup_steps < 0:
+        raise ValueError(f"startup_steps must be >= 0, got {startup_steps}")
+    after = np.flatnonzero(curve.step - curve.step[0] >= startup_steps)
+    if after.size == 0:
+        return None, (f"not determined: the run ends within its start-up transient (the first {startup_steps} "
+                      "steps, a wave transit of the gauge length)")
+    ipk = int(after[0] + np.argmax(curve.stress[after[0]:]))
+    before = curve.stress[: after[0]]
+    if before.size and before.max() > curve.stress[ipk]:
+        i0 = int(np.argmax(before))
+        return ipk, (f"the start-up reaction, {before.max():.4g} at strain {curve.strain[i0]:.3g} (within the first "
+                     f"{startup_steps} steps, a wave transit of the gauge length), is the grips' impact, not "
+                     "the material's strength, and is left out")
+    return ipk, None
+
+
 def material_properties(curve: StressStrainCurve, *, fit_window: tuple[float, float],
                         failure_fraction: float = 0.1, thermo: pd.DataFrame | None = None,
                         crack_length: float | None = None,
-                        min_fit_r2: float = DEFAULT_MIN_FIT_R2) -> MaterialProperties:
+                        min_fit_r2: float = DEFAULT_MIN_FIT_R2, startup_steps: int = 0) -> MaterialProperties:
     """E, strength, strain at peak, toughness and (with ``thermo`` and ``crack_length``) G.
 
-    E is None, with ``modulus_note`` saying why, unless the fit has a positive slope and
-    R^2 >= ``min_fit_r2`` (:func:`modulus_rejection`); G is None without a crack.
+    E is None, with ``modulus_note`` saying why, unless the fit has at least 3 points, a positive
+    slope and R^2 >= ``min_fit_r2`` (:func:`modulus_rejection`). The peak (strength, strain at
+    peak, failure) is searched after the first ``startup_steps`` steps (:func:`_peak`; 0: the whole
+    curve).
 
     Fracture energy: (PE at the peak-stress step - PE at failure) / crack_length, the elastic
     energy the crack released per unit crack length (kinetic energy radiated is not subtracted:
-    with damping it is dissipated; without, it is part of the release).
+    with damping it is dissipated; without, it is part of the release). It is None without a
+    crack, and when the PE did not fall (the grips did more work than the crack released: no
+    fracture energy can be read from such a run).
     """
-    slope, r2 = youngs_modulus(curve, fit_window)
-    modulus_note = modulus_rejection(slope, r2, fit_window, min_fit_r2)
-    ipk = int(np.argmax(curve.stress))
-    after = np.flatnonzero(curve.stress[ipk:] < failure_fraction * curve.stress[ipk])
-    ifail = ipk + int(after[0]) if after.size else curve.stress.size - 1
+    E, r2, modulus_note = _fit_modulus(curve, fit_window, min_fit_r2)
+    ipk, strength_note = _peak(curve, startup_steps)
+    ifail = curve.stress.size - 1
+    if ipk is not None:
+        after = np.flatnonzero(curve.stress[ipk:] < failure_fraction * curve.stress[ipk])
+        ifail = ipk + int(after[0]) if after.size else ifail
     e, s = curve.strain[: ifail + 1], curve.stress[: ifail + 1]
     toughness = float(np.sum(0.5 * (s[1:] + s[:-1]) * np.diff(e)))
     G: float | None = None
@@ -201,11 +280,21 @@ def material_properties(curve: StressStrainCurve, *, fit_window: tuple[float, fl
     if thermo is not None and crack_length is not None:
         if crack_length <= 0:
             raise ValueError(f"crack_length must be > 0, got {crack_length}")
-        pe = thermo.set_index("step")["pe"]
-        G, G_note = float((pe.loc[curve.step[ipk]] - pe.loc[curve.step[ifail]]) / crack_length), None
-    return MaterialProperties(None if modulus_note else slope, fit_window, r2, float(curve.stress[ipk]),
-                              float(curve.strain[ipk]), toughness, float(curve.strain[ifail]), G,
-                              modulus_note, G_note)
+        if ipk is None:
+            G_note = "not determined: no peak stress after the start-up transient"
+        else:
+            pe = thermo.set_index("step")["pe"]
+            released = float(pe.loc[curve.step[ipk]] - pe.loc[curve.step[ifail]])
+            if released > 0:
+                G, G_note = released / crack_length, None
+            else:
+                G_note = (f"not determined: the potential energy rose by {-released:.3g} from the peak (step "
+                          f"{int(curve.step[ipk])}) to failure (step {int(curve.step[ifail])}); the grips' work "
+                          "outweighs what the crack released")
+    peak = (None, None, None) if ipk is None else (float(curve.stress[ipk]), float(curve.strain[ipk]),
+                                                   float(curve.strain[ifail]))
+    return MaterialProperties(E, fit_window, r2, peak[0], peak[1], toughness, peak[2], G,
+                              modulus_note, G_note, strength_note)
 
 
 def properties_table(props: MaterialProperties, provenance: dict[str, str]) -> pd.DataFrame:

@@ -14,7 +14,8 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from imagemech.pipeline.curves import available_step, broken_at, curve_of, fit_window, frame_at, min_fit_r2
+from imagemech.pipeline.curves import (available_step, broken_at, curve_of, fit_window, frame_at, min_fit_r2,
+                                       startup_steps)
 from imagemech.pipeline.scenes import load_analysis, load_scene
 
 
@@ -65,7 +66,7 @@ def compare_step(scene_json: str, culsm_thermo: str, lammps_thermo: str, initial
 
     window = fit_window(ca, cth, analysis)
     ss, fig = compare_stress_strain(ca, cb, fit_window=window, failure_fraction=analysis["failure_fraction"],
-                                    min_fit_r2=min_fit_r2(analysis))
+                                    min_fit_r2=min_fit_r2(analysis), startup_steps=startup_steps(analysis))
     _save(fig, curves_plot)
 
     rows = [("energy_max_rel_pe", en.max_rel_pe), ("energy_max_rel_ke", en.max_rel_ke),

@@ -37,6 +37,7 @@ def validate(cfg: dict[str, Any], schema: Path | str = SCHEMA) -> dict[str, Any]
     from snakemake.exceptions import WorkflowError
     from snakemake.utils import validate as smk_validate
 
+    _refuse_non_finite(cfg, ())
     try:
         smk_validate(cfg, str(schema))
     except WorkflowError as exc:
@@ -48,6 +49,19 @@ def validate(cfg: dict[str, Any], schema: Path | str = SCHEMA) -> dict[str, Any]
         message = cause.message if len(cause.message) <= 300 else cause.message[:300] + " ..."
         raise ConfigError(f"{key_path(cause.absolute_path)}: {message}") from None
     return cfg
+
+
+def _refuse_non_finite(tree: Any, at: tuple[str | int, ...]) -> None:
+    """YAML's .nan and .inf are numbers to JSON schema, and NaN passes every range (it compares
+    false): no key of a scene means either, so any of them anywhere is an error naming its key."""
+    if isinstance(tree, float) and not math.isfinite(tree):
+        raise ConfigError(f"{key_path(at)}: needs a finite number, got {tree}")
+    if isinstance(tree, Mapping):
+        for k, v in tree.items():
+            _refuse_non_finite(v, (*at, k))
+    elif isinstance(tree, list):
+        for i, v in enumerate(tree):
+            _refuse_non_finite(v, (*at, i))
 
 
 @contextmanager
@@ -209,8 +223,6 @@ def _check_lattice(name: str, s: Mapping[str, Any], images: Mapping[str, Any]) -
     window = s["analysis"]["fit_window"]
     if window is not None and not window[0] < window[1]:
         raise ConfigError(f"{at}.analysis.fit_window: needs lo < hi, got {window}")
-    if math.isnan(s["analysis"]["min_fit_r2"]):  # .nan passes the schema's range (NaN compares false)
-        raise ConfigError(f"{at}.analysis.min_fit_r2: needs a number in [0, 1], got nan")
     if s["checks"]["oscillator_error"] is not None:
         raise ConfigError(f"{at}.checks.oscillator_error: only an oscillator scene has it")
     if s["checks"]["energy_rel_diff"] is not None and not s["outputs"]["lammps_twin"]:

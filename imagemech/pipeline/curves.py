@@ -57,6 +57,11 @@ def min_fit_r2(analysis: Mapping[str, Any]) -> float:
     return float(analysis.get("min_fit_r2", DEFAULT_MIN_FIT_R2))
 
 
+def startup_steps(analysis: Mapping[str, Any]) -> int:
+    """Steps of the grips' start-up transient the peak search skips (0 in a scene.json from before it)."""
+    return int(analysis.get("startup_steps", 0))
+
+
 def modulus_reference(analysis: Mapping[str, Any]) -> float | None:
     """2 K11 / sqrt(3): Young's modulus of an all-phase-1 triangular lattice (None otherwise)."""
     if analysis.get("k11") is None or analysis.get("lattice") != "triangular":
@@ -116,10 +121,11 @@ def crack_figure(initial, broken: np.ndarray, x: np.ndarray, title: str, path: s
     plt.close(fig)
 
 
-def curve_figure(curve, window: tuple[float, float], slope: float, icpt: float, props, path: str,
+def curve_figure(curve, window: tuple[float, float], slope: float | None, icpt: float | None, props, path: str,
                  ref: float | None) -> None:
     """The curve, the modulus fit over ``window`` (dash-dotted red and labelled rejected when the
-    fit gave no modulus) and the reference slope through the same intercept."""
+    fit gave no modulus; absent when the window had too few points), the reference slope through
+    the same intercept, and the peak."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -128,15 +134,17 @@ def curve_figure(curve, window: tuple[float, float], slope: float, icpt: float, 
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(curve.strain, curve.stress, lw=1.4, label="CuLSM")
     e = np.linspace(window[0], window[1], 10)
-    if props.youngs_modulus is not None:
-        ax.plot(e, slope * e + icpt, "k--", lw=1, label=f"fit E = {props.youngs_modulus:.4g}")
-    else:
-        ax.plot(e, slope * e + icpt, "-.", color="C3", alpha=0.6, lw=1,
-                label=f"fit rejected (slope {slope:.3g}, R² {props.fit_r2:.3g}): E not determined")
-    if ref is not None:
-        ax.plot(e, ref * e + icpt, ":", color="0.4", lw=1, label=f"2K11/sqrt(3) = {ref:.4g}")
+    if slope is not None and icpt is not None:
+        if props.youngs_modulus is not None:
+            ax.plot(e, slope * e + icpt, "k--", lw=1, label=f"fit E = {props.youngs_modulus:.4g}")
+        else:
+            ax.plot(e, slope * e + icpt, "-.", color="C3", alpha=0.6, lw=1,
+                    label=f"fit rejected (slope {slope:.3g}, R² {props.fit_r2:.3g}): E not determined")
+        if ref is not None:
+            ax.plot(e, ref * e + icpt, ":", color="0.4", lw=1, label=f"2K11/sqrt(3) = {ref:.4g}")
     ax.axvspan(*window, color="0.92", zorder=0)
-    ax.plot([props.strain_at_peak], [props.tensile_strength], "v", color="C3", label="peak")
+    if props.tensile_strength is not None:
+        ax.plot([props.strain_at_peak], [props.tensile_strength], "v", color="C3", label="peak")
     ax.set_xlabel("grip strain")
     ax.set_ylabel("stress (force / width)")
     ax.legend(fontsize=8)
@@ -167,9 +175,10 @@ def properties_step(scene_json: str, thermo: str, initial: str, final: str, dump
     length = crack_length(data0, broken_final, analysis["axis"])
     props = material_properties(curve, fit_window=window, failure_fraction=analysis["failure_fraction"],
                                 thermo=th if length > 0 else None, crack_length=length if length > 0 else None,
-                                min_fit_r2=min_fit_r2(analysis))
+                                min_fit_r2=min_fit_r2(analysis), startup_steps=startup_steps(analysis))
     sel = (curve.strain >= window[0]) & (curve.strain <= window[1])
-    slope, icpt = (float(v) for v in np.polyfit(curve.strain[sel], curve.stress[sel], 1))
+    slope, icpt = ((float(v) for v in np.polyfit(curve.strain[sel], curve.stress[sel], 1))
+                   if props.fit_r2 is not None else (None, None))
     ref = modulus_reference(analysis)
     ratio = props.youngs_modulus / ref if (ref and props.youngs_modulus is not None) else None
     run_doc = json.loads(Path(run).read_text(encoding="utf-8"))

@@ -81,12 +81,20 @@ def _note(p: Mapping[str, Any], key: str) -> str:
 def properties_html(props: Mapping[str, Any], run: Mapping[str, Any]) -> str:
     """The scene's properties; a quantity not determined reads "not determined" with its reason."""
     p = props["properties"]
+    shown: set[str] = set()
 
     def row(quantity: str, value: Any, note_key: str | None = None) -> dict[str, Any]:
         # None, or NaN in a properties.json of an older run: not determined
         missing = note_key is not None and (value is None or not np.isfinite(value))
-        return {"quantity": quantity, "value": NOT_DETERMINED if missing else value,
-                "note": _note(p, note_key).removeprefix(NOT_DETERMINED + ": ") if missing else ""}
+        if missing:
+            return {"quantity": quantity, "value": NOT_DETERMINED,
+                    "note": _note(p, note_key).removeprefix(NOT_DETERMINED + ": ")}
+        # a value with a caveat (the peak search left out the start-up reaction): said once
+        note = (p.get(note_key) or "") if note_key else ""
+        if note in shown:
+            note = ""
+        shown.add(note)
+        return {"quantity": quantity, "value": value, "note": note}
 
     rows = [row(k.replace("_", " "), p[k], MaterialProperties.NOTES.get(k)) for k in
             ("youngs_modulus", "fit_r2", "tensile_strength", "strain_at_peak", "toughness", "failure_strain",

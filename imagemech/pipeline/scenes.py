@@ -18,7 +18,7 @@ import math
 from pathlib import Path
 from typing import Any, Mapping
 
-from imagemech.analysis.properties import gauge_length, lattice_cross_section
+from imagemech.analysis.properties import gauge_length, lattice_cross_section, longitudinal_wave_speed
 from imagemech.pipeline.config import steps_of, strain_label, strain_per_step
 
 DUMP_PATTERN = "dumps/dump.%d"
@@ -134,6 +134,11 @@ def lattice_scene(name: str, cfg: Mapping[str, Any], data: str, springs: str,
         "dimension": 2,
     }
     crack = out["crack_strain"]
+    # The peak search skips the grips' start-up transient: startup_transits crossings of the gauge
+    # length by the fastest longitudinal wave (a lower bound on the time the waves need).
+    wave_speed = longitudinal_wave_speed(d, {int(bt["type"]): float(bt["K"]) for bt in side["bond_types"]},
+                                         axis_name, exclude_types=(lower, upper))
+    startup_steps = math.ceil(float(cfg["analysis"]["startup_transits"]) * gauge / wave_speed / float(cfg["dt"]))
     analysis = {
         "name": name, "kind": "lattice", "axis": axis_name, "lower": lower, "upper": upper,
         "gauge_length": gauge, "width": width, "spacing": spacing, "strain_per_step": per_step,
@@ -145,7 +150,7 @@ def lattice_scene(name: str, cfg: Mapping[str, Any], data: str, springs: str,
         if (crack is not None and every) else None,
         "k11": k11, "lattice": cfg["lattice"]["kind"], "natoms": d.natoms, "nbonds": d.nbonds,
         "fit_window": cfg["analysis"]["fit_window"], "failure_fraction": cfg["analysis"]["failure_fraction"],
-        "min_fit_r2": cfg["analysis"]["min_fit_r2"],
+        "min_fit_r2": cfg["analysis"]["min_fit_r2"], "wave_speed": wave_speed, "startup_steps": startup_steps,
         "strain_cutoff": out["fields"]["strain_cutoff"], "bins": out["fields"]["bins"],
         "checks": dict(cfg["checks"]), "lammps_twin": bool(out["lammps_twin"]),
         "seeds": _seeds(cfg, images or {}), "description": cfg["description"],

@@ -168,7 +168,7 @@ def test_the_schema_default_is_the_code_default():
     (True, "True is not of type 'number'"),
     (1.5, "1.5 is greater than the maximum of 1"),
     (-0.1, "-0.1 is less than the minimum of 0"),
-    (float("nan"), "needs a number in [0, 1], got nan"),
+    (float("nan"), "needs a finite number, got nan"),
 ])
 def test_min_fit_r2_is_validated(value, message):
     cfg = yaml.safe_load(CONFIGS["config"].read_text(encoding="utf-8"))
@@ -177,6 +177,23 @@ def test_min_fit_r2_is_validated(value, message):
         pc.validate(cfg)
         pc.check(cfg, cfg["scenes"])
     assert str(err.value) == f"scenes.elastic.analysis.min_fit_r2: {message}"
+
+
+@pytest.mark.parametrize("path, value", [
+    (("scenes", "elastic", "loading", "strain_rate"), float("nan")),
+    (("scenes", "elastic", "springs", 0, "K"), float("inf")),
+    (("scenes", "elastic", "analysis", "startup_transits"), float("-inf")),
+])
+def test_a_non_finite_number_anywhere_is_refused_naming_its_key(path, value):
+    """.nan satisfies every JSON-schema range (it compares false), .inf every minimum."""
+    cfg = yaml.safe_load(CONFIGS["config"].read_text(encoding="utf-8"))
+    node = cfg
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = value
+    with pytest.raises(pc.ConfigError) as err:
+        pc.validate(cfg)
+    assert str(err.value) == f"{pc.key_path(path)}: needs a finite number, got {value}"
 
 
 # --- the sweep table ------------------------------------------------------------------------------

@@ -78,6 +78,11 @@ def test_lattice_scene_moves_the_clamps_at_the_strain_rate(tmp_path):
     assert a["width"] == pytest.approx(lattice_cross_section(read_data(data), "x"))
     scene = scenes.load_scene(doc)  # the imagemech Scene accepts it
     assert scene.clamp_types == (a["lower"], a["upper"])
+    # the peak search skips one transit of the matrix's (K = 1e-3, m = 1, a = 10) longitudinal wave
+    assert a["wave_speed"] == pytest.approx(10 * math.sqrt(9 * 1e-3 / 8), rel=1e-12)
+    assert a["startup_steps"] == math.ceil(a["gauge_length"] / a["wave_speed"] / cfg["dt"])
+    cfg["analysis"]["startup_transits"] = 0
+    assert scenes.lattice_scene("tiny", cfg, str(data), str(tmp_path / "m.springs.json"))["analysis"]["startup_steps"] == 0
 
 
 def test_oscillator_scene_holds_type_2(tmp_path):

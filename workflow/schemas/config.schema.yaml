@@ -408,6 +408,7 @@ $defs:
             default: null
           failure_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: Failure is the first strain after the peak with stress below this fraction of the peak., default: 0.1}
           min_fit_r2: {type: number, minimum: 0, maximum: 1, description: "The modulus is reported only if its linear fit has a positive slope and at least this R^2; otherwise it is null (not determined) with the reason, and a modulus_ratio_tolerance check fails.", default: 0.9}
+          startup_transits: {type: number, minimum: 0, description: "The peak stress (strength, strain at peak, failure, fracture energy) is searched after this many crossings of the gauge length by the fastest longitudinal wave (the grips' start-up reaction before it is their impact, not the material's response); 0 searches the whole curve.", default: 1}
       checks:
         type: object
         description: Acceptance checks shown in the report (and asserted by the tests).
