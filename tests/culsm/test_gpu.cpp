@@ -217,7 +217,9 @@ TEST(Gpu, ThreeDimensionalPersistentStepsGiveTheCpusBitsThroughFracture) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
   // A 14 x 7 x 6 simple cubic block, nearest neighbours only (6 slots: the compiled 3D width, so
   // the register-resident persistent kernel at D = 3), one face held and the opposite one pulled
-  // until springs break: resident, persistent, fused (graph) and the CPU give the same bits.
+  // until springs break: resident, persistent, fused (graph) and the CPU give the same positions
+  // and velocities, bit for bit. The thermo rows are the same bits on the GPU; the CPU sums its
+  // reductions (energies, clamp reactions) in another order, so there they agree to round-off.
   const std::string dir = test::scratch_dir("gpu_3d");
   test::write_cubic_block(dir + "/cube.data", 14, 7, 6, 0.01);
   std::string bonds;
@@ -234,13 +236,29 @@ TEST(Gpu, ThreeDimensionalPersistentStepsGiveTheCpusBitsThroughFracture) {
   test::run_script(script(dir + "/cpu"), BackendChoice::cpu, 2, StepChoice::fused);
   const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
   for (const char* other : {"persistent", "fused", "cpu"}) {
-    EXPECT_EQ(rows(test::read_file(dir + "/resident/thermo.csv")), rows(test::read_file(dir + "/" + other + "/thermo.csv")))
-        << other;
+    if (std::string(other) != "cpu") {
+      EXPECT_EQ(rows(test::read_file(dir + "/resident/thermo.csv")), rows(test::read_file(dir + "/" + other + "/thermo.csv")))
+          << other;
+    }
     for (int step = 0; step <= 3000; step += 500)
       EXPECT_EQ(test::read_file(dir + "/resident/d." + std::to_string(step)),
                 test::read_file(dir + "/" + other + "/d." + std::to_string(step))) << other << " step " << step;
   }
-  EXPECT_GT(test::read_thermo(dir + "/resident/thermo.csv").at("broken").back(), 10.0);
+  // Against the CPU: each column within 1e-12 of its largest magnitude (a sum of ~1500 terms in
+  // another order differs by a few ulps of its scale: measured at most 4.9e-15, pe, on an H100),
+  // the counts exactly.
+  const auto tg = test::read_thermo(dir + "/resident/thermo.csv"), tc = test::read_thermo(dir + "/cpu/thermo.csv");
+  ASSERT_EQ(tg.size(), tc.size());
+  for (const auto& [column, g] : tg) {
+    const auto& c = tc.at(column);
+    ASSERT_EQ(g.size(), c.size()) << column;
+    double scale = 0.0;
+    for (double v : c) scale = std::max(scale, std::abs(v));
+    for (std::size_t r = 0; r < g.size(); ++r)
+      EXPECT_LE(std::abs(g[r] - c[r]), 1e-12 * scale) << column << " row " << r;
+  }
+  EXPECT_EQ(tg.at("broken"), tc.at("broken"));
+  EXPECT_GT(tg.at("broken").back(), 10.0);
 }
 
 TEST(Gpu, SceneThatDoesNotFitIsRefusedBeforeAllocating) {

@@ -3,11 +3,13 @@
 // runs against the sanitizer build from tests/culsm/test_malformed.py.)
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <sstream>
 
 #include "io/data_file.hpp"
 #include "io/errors.hpp"
+#include "io/tokens.hpp"
 #include "model/create_bonds.hpp"
 #include "support.hpp"
 
@@ -73,6 +75,35 @@ TEST(DataFile, ErrorsNameFileAndLine) {
     EXPECT_EQ(std::string(e.what()), path + ":23: bond to missing atom id 3") << e.what();
     EXPECT_EQ(e.code(), kExitInput);
   }
+}
+
+TEST(Tokens, NumbersParseAsStrtodDidAndEverythingElseIsRefused) {
+  // The readers parse with std::from_chars (no copy per token); these are strtod's results.
+  const Where at{"f.data", 7};
+  for (const char* tok : {"1.5", "+1.5", "-0.25", "1e-3", "1E+3", "3", "0.1", "2.2250738585072014e-308",
+                          "4.9406564584124654e-324", "123456789.123456789"})
+    EXPECT_EQ(parse_real(tok, at, "x"), std::strtod(tok, nullptr)) << tok;
+  EXPECT_EQ(parse_int("+42", at, "id"), 42);
+  EXPECT_EQ(parse_int("-7", at, "id"), -7);
+  const auto message = [&](auto parse, const char* tok) {
+    try {
+      parse(tok);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const auto real_of = [&](const char* t) { return parse_real(t, at, "mass"); };
+  const auto int_of = [&](const char* t) { return parse_int(t, at, "atom id"); };
+  EXPECT_EQ(message(real_of, "1.5x"), "f.data:7: mass '1.5x' is not a number");
+  EXPECT_EQ(message(real_of, "0x10"), "f.data:7: mass '0x10' is not a number");
+  EXPECT_EQ(message(real_of, "++1"), "f.data:7: mass '++1' is not a number");
+  EXPECT_EQ(message(real_of, "+"), "f.data:7: mass '+' is not a number");
+  EXPECT_EQ(message(real_of, "inf"), "f.data:7: mass 'inf' is not a finite number");
+  EXPECT_EQ(message(real_of, "nan"), "f.data:7: mass 'nan' is not a finite number");
+  EXPECT_EQ(message(real_of, "1e999"), "f.data:7: mass '1e999' is not a finite number");
+  EXPECT_EQ(message(int_of, "5.0"), "f.data:7: atom id '5.0' is not an integer");
+  EXPECT_EQ(message(int_of, "99999999999999999999"), "f.data:7: atom id '99999999999999999999' is out of range");
 }
 
 TEST(CreateBonds, FindsExactlyTheLatticeNeighbours) {

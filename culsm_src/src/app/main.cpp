@@ -26,9 +26,10 @@ constexpr const char* kHelp =
     "  --step auto|two-pass|fused|persistent|resident  the time step's kernels (same bits;\n"
     "                           auto: the backend's faster one: two-pass on the CPU; on CUDA fused\n"
     "                           where every spring of a type shares K, R0, RC, persistent (a batch\n"
-    "                           of steps in one kernel) up to 2M particles; resident: persistent\n"
-    "                           with each particle's state in registers, float64 scenes the card\n"
-    "                           holds at one thread per particle; the CPU runs both as fused)\n"
+    "                           of steps in one kernel) up to 2M particles, resident where it fits;\n"
+    "                           resident: persistent with each particle's state in registers,\n"
+    "                           float64 scenes the card holds at one thread per particle (else\n"
+    "                           persistent); the CPU runs all three as fused)\n"
     "  --precision float64|mixed  storage of the time step (default float64). mixed: float32\n"
     "                           displacements over float32 reference positions re-taken every\n"
     "                           1000 steps, and float32 velocities; float64 arithmetic; fused\n"
@@ -122,6 +123,8 @@ std::vector<std::string> read_lines(std::istream& in) {
 int main(int argc, char** argv) {
   culsm::Session session;
   session.options = parse_options(argc, argv);
+  // the CUDA context comes up while the script reads and bonds its input
+  if (session.options.backend != culsm::BackendChoice::cpu) culsm::start_cuda_initialisation();
   try {
     if (!session.options.ensemble.empty()) return culsm::run_ensemble(session.options, session.options.ensemble);
     std::vector<std::string> lines;

@@ -113,6 +113,10 @@ std::unique_ptr<Backend> make_cpu_backend(int threads, StepChoice step = StepCho
 bool cuda_compiled();
 // Number of usable CUDA devices (0 without a driver or a GPU).
 int cuda_device_count();
+// Brings up the CUDA driver and the primary context on a thread (a few hundred milliseconds),
+// so that it overlaps reading and bonding the input; cuda_device_count() waits for it. A no-op
+// without CUDA or when called again.
+void start_cuda_initialisation();
 std::unique_ptr<Backend> make_cuda_backend(StepChoice step = StepChoice::automatic,
                                            Precision precision = Precision::float64);
 

@@ -65,7 +65,8 @@ Section section_of(const std::vector<std::string>& tok) {
   return Section::unknown;
 }
 
-bool is_section_keyword(const std::vector<std::string>& tok) {
+template <class Token>
+bool is_section_keyword(const std::vector<Token>& tok) {
   if (tok.empty()) return false;
   const char c = tok[0][0];
   return (c >= 'A' && c <= 'Z');
@@ -182,11 +183,12 @@ System read_data_file(const std::string& path) {
       else if (style == "atomic") atom_cols = 5;
       else if (!style.empty()) fail(at, "atom style '" + style + "' is not supported (bond or atomic)");
     }
+    std::vector<std::string_view> row;  // views into line.text, reused for every row
     while (got < count) {
       if (!reader.next(line))
         fail({path, reader.count()}, "section '" + tok[0] + "' ends after " + std::to_string(got) + " of " +
                                          std::to_string(count) + " lines");
-      const auto row = tokenize(line.text);
+      tokenize(line.text, row);
       const Where rw{path, line.number};
       if (row.empty()) continue;
       if (is_section_keyword(row))
@@ -196,9 +198,9 @@ System read_data_file(const std::string& path) {
         case Section::masses: {
           if (row.size() != 2) fail(rw, "Masses line needs 'type mass'");
           const int64_t t = parse_int(row[0], rw, "atom type");
-          if (t < 1 || t > h.ntypes) fail(rw, "atom type " + row[0] + " is out of range 1.." + std::to_string(h.ntypes));
+          if (t < 1 || t > h.ntypes) fail(rw, "atom type " + std::string(row[0]) + " is out of range 1.." + std::to_string(h.ntypes));
           const real m = parse_real(row[1], rw, "mass");
-          if (m <= 0) fail(rw, "mass must be positive, got " + row[1]);
+          if (m <= 0) fail(rw, "mass must be positive, got " + std::string(row[1]));
           sys.ptypes[t].mass = m;
           sys.ptypes[t].mass_set = true;
           break;
@@ -213,10 +215,10 @@ System read_data_file(const std::string& path) {
           if (row.size() != static_cast<size_t>(cols) && row.size() != static_cast<size_t>(cols + 3))
             fail(rw, "Atoms line has " + std::to_string(row.size()) + " columns, style needs " + std::to_string(cols));
           const int64_t id = parse_int(row[0], rw, "atom id");
-          if (id < 1) fail(rw, "atom id must be positive, got " + row[0]);
+          if (id < 1) fail(rw, "atom id must be positive, got " + std::string(row[0]));
           if (cols == 6) parse_int(row[1], rw, "molecule id");
           const int64_t t = parse_int(row[cols - 4], rw, "atom type");
-          if (t < 1 || t > h.ntypes) fail(rw, "atom type " + row[cols - 4] + " is out of range 1.." + std::to_string(h.ntypes));
+          if (t < 1 || t > h.ntypes) fail(rw, "atom type " + std::string(row[cols - 4]) + " is out of range 1.." + std::to_string(h.ntypes));
           ids.push_back(id);
           atom_lines.push_back(rw.line);
           types.push_back(static_cast<int32_t>(t));
@@ -235,7 +237,7 @@ System read_data_file(const std::string& path) {
           parse_int(row[0], rw, "bond id");
           const int64_t t = parse_int(row[1], rw, "bond type");
           if (t < 1 || t > h.nbond_types)
-            fail(rw, "bond type " + row[1] + " is out of range 1.." + std::to_string(h.nbond_types));
+            fail(rw, "bond type " + std::string(row[1]) + " is out of range 1.." + std::to_string(h.nbond_types));
           bonds.push_back({t, parse_int(row[2], rw, "atom id"), parse_int(row[3], rw, "atom id")});
           bond_lines.push_back(rw.line);
           break;

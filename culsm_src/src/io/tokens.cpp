@@ -1,26 +1,31 @@
 #include "io/tokens.hpp"
 
-#include <cerrno>
+#include <charconv>
 #include <cmath>
-#include <cstdlib>
+#include <system_error>
 
 #include "io/errors.hpp"
 
 namespace culsm {
 
-std::vector<std::string> tokenize(std::string_view line) {
+void tokenize(std::string_view line, std::vector<std::string_view>& out) {
+  out.clear();
   const auto hash = line.find('#');
   if (hash != std::string_view::npos) line = line.substr(0, hash);
-  std::vector<std::string> out;
   size_t i = 0;
   while (i < line.size()) {
     while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
     size_t j = i;
     while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != '\r') ++j;
-    if (j > i) out.emplace_back(line.substr(i, j - i));
+    if (j > i) out.push_back(line.substr(i, j - i));
     i = j;
   }
-  return out;
+}
+
+std::vector<std::string> tokenize(std::string_view line) {
+  std::vector<std::string_view> views;
+  tokenize(line, views);
+  return {views.begin(), views.end()};
 }
 
 std::string comment_of(std::string_view line) {
@@ -34,22 +39,28 @@ std::string comment_of(std::string_view line) {
 
 void fail(const Where& at, const std::string& msg) { throw InputError(at.file, at.line, msg); }
 
-real parse_real(const std::string& tok, const Where& at, const char* what) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(tok.c_str(), &end);
-  if (end == tok.c_str() || *end != '\0') fail(at, std::string(what) + " '" + tok + "' is not a number");
-  if (!std::isfinite(v) || errno == ERANGE)
-    fail(at, std::string(what) + " '" + tok + "' is not a finite number");
+// std::from_chars: locale-free and correctly rounded like strtod, without a NUL-terminated copy.
+// strtod's other spellings are kept: a leading '+', and "inf"/"nan", refused as not finite.
+real parse_real(std::string_view tok, const Where& at, const char* what) {
+  std::string_view digits = tok;
+  if (digits.size() > 1 && digits.front() == '+' && digits[1] != '-' && digits[1] != '+') digits.remove_prefix(1);
+  double v = 0.0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+  if (ec == std::errc::invalid_argument || end != digits.data() + digits.size())
+    fail(at, std::string(what) + " '" + std::string(tok) + "' is not a number");
+  if (ec == std::errc::result_out_of_range || !std::isfinite(v))
+    fail(at, std::string(what) + " '" + std::string(tok) + "' is not a finite number");
   return v;
 }
 
-int64_t parse_int(const std::string& tok, const Where& at, const char* what) {
-  errno = 0;
-  char* end = nullptr;
-  const long long v = std::strtoll(tok.c_str(), &end, 10);
-  if (end == tok.c_str() || *end != '\0') fail(at, std::string(what) + " '" + tok + "' is not an integer");
-  if (errno == ERANGE) fail(at, std::string(what) + " '" + tok + "' is out of range");
+int64_t parse_int(std::string_view tok, const Where& at, const char* what) {
+  std::string_view digits = tok;
+  if (digits.size() > 1 && digits.front() == '+' && digits[1] != '-' && digits[1] != '+') digits.remove_prefix(1);
+  long long v = 0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v, 10);
+  if (ec == std::errc::invalid_argument || end != digits.data() + digits.size())
+    fail(at, std::string(what) + " '" + std::string(tok) + "' is not an integer");
+  if (ec == std::errc::result_out_of_range) fail(at, std::string(what) + " '" + std::string(tok) + "' is out of range");
   return v;
 }
 

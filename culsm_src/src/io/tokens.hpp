@@ -18,14 +18,17 @@ struct Where {
 
 // Splits on blanks after removing a '#' comment.
 std::vector<std::string> tokenize(std::string_view line);
+// The same, as views into `line` written to `out` (no allocation per token: the data-file
+// reader's loop over millions of rows).
+void tokenize(std::string_view line, std::vector<std::string_view>& out);
 
 // The text after '#' (trimmed), or empty.
 std::string comment_of(std::string_view line);
 
 // Strict parsers: the whole token must be a finite number / an integer in range, else InputError
 // naming `what` (e.g. "mass").
-real parse_real(const std::string& tok, const Where& at, const char* what);
-int64_t parse_int(const std::string& tok, const Where& at, const char* what);
+real parse_real(std::string_view tok, const Where& at, const char* what);
+int64_t parse_int(std::string_view tok, const Where& at, const char* what);
 [[noreturn]] void fail(const Where& at, const std::string& msg);
 
 }  // namespace culsm

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <future>
 #include <utility>
 #include <map>
 #include <string>
@@ -389,7 +390,10 @@ class CudaBackend final : public Backend {
     persistent_ = fused_ && cooperative_ &&
                   (step_ == StepChoice::persistent || step_ == StepChoice::resident ||
                    (step_ == StepChoice::automatic && model_.n <= kPersistentAutoMaxParticles));
-    resident_ = persistent_ && step_ == StepChoice::resident && !mixed_ && fits_resident();
+    // Register-resident where the card holds the scene at one thread per particle: measured on an
+    // H100 it is the fastest step at 12k-47k particles (bench/RESULTS.md, sixth session).
+    resident_ = persistent_ && (step_ == StepChoice::resident || step_ == StepChoice::automatic) && !mixed_ &&
+                fits_resident();
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -832,12 +836,39 @@ class CudaBackend final : public Backend {
 
 bool cuda_compiled() { return true; }
 
-int cuda_device_count() {
+namespace {
+
+int query_device_count() {
   int count = 0;
   if (cudaGetDeviceCount(&count) != cudaSuccess) {
     cudaGetLastError();  // clear the sticky "no driver" error
     return 0;
   }
+  return count;
+}
+
+std::future<int>& initialisation() {
+  static std::future<int> pending;
+  return pending;
+}
+
+}  // namespace
+
+void start_cuda_initialisation() {
+  std::future<int>& pending = initialisation();
+  if (pending.valid()) return;
+  pending = std::async(std::launch::async, [] {
+    const int count = query_device_count();
+    // cudaFree(nullptr) creates the primary context, which every thread of the process shares.
+    // A failure is left to the main thread's first call, which reports it (the error state is
+    // per thread).
+    if (count > 0 && cudaFree(nullptr) != cudaSuccess) cudaGetLastError();
+    return count;
+  });
+}
+
+int cuda_device_count() {
+  static const int count = initialisation().valid() ? initialisation().get() : query_device_count();
   return count;
 }
 
