@@ -342,6 +342,35 @@ class PinnedBuffer final : public HostBuffer {
   ~PinnedBuffer() override { if (data_) cudaFreeHost(data_); }
 };
 
+// Page-locked staging for the small copies of every output step (reductions, reactions, the
+// instability flag): a copy to or from pageable memory is staged through a driver buffer and
+// returns only when done, several per output, which at a thermo row every 100 steps was part
+// of a small scene's wall time.
+template <class T>
+class PinnedArray {
+ public:
+  PinnedArray() = default;
+  PinnedArray(const PinnedArray&) = delete;
+  PinnedArray& operator=(const PinnedArray&) = delete;
+  ~PinnedArray() { if (ptr_) cudaFreeHost(ptr_); }
+  // At least `count` elements (at least one), contents unspecified; grows, never shrinks.
+  T* reserve(size_t count) {
+    count = std::max<size_t>(count, 1);
+    if (count > capacity_) {
+      if (ptr_) cudaFreeHost(ptr_);
+      ptr_ = nullptr;
+      capacity_ = 0;
+      CULSM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&ptr_), count * sizeof(T)));
+      capacity_ = count;
+    }
+    return ptr_;
+  }
+
+ private:
+  T* ptr_ = nullptr;
+  size_t capacity_ = 0;
+};
+
 // Completion of the copies enqueued on a stream so far.
 class EventCopy final : public PendingCopy {
  public:
@@ -485,11 +514,11 @@ class CudaBackend final : public Backend {
   std::vector<Observation> observe(const std::vector<Segment>& parts) override {
     set_block_tables(parts);
     const size_t ns = spring_blocks_.size(), np = particle_blocks_.size();
-    std::vector<real> partial(2 * ns + np);
+    real* partial = partial_host_.reserve(2 * ns + np);
     const int64_t nf = static_cast<int64_t>(model_.fixed_particles.size());
-    std::vector<real> forces(static_cast<size_t>(3 * nf), 0);
+    real* forces = forces_host_.reserve(static_cast<size_t>(3 * nf));
     const int64_t nt = static_cast<int64_t>(model_.anchor.size());
-    std::vector<std::array<real, 3>> anchor(model_.anchor.size(), {0, 0, 0});
+    std::array<real, 3>* anchor_host = anchor_host_.reserve(model_.anchor.size());
     dispatch([&](auto p) {
       real* out = partial_.get();
       if (ns > 0) {
@@ -500,23 +529,22 @@ class CudaBackend final : public Backend {
         partial_sum_kernel<<<np, kReduceBlock, 0, stream_>>>(p, particle_blocks_dev_.get(), KineticEnergyTerm{},
                                                               out + 2 * ns);
       CULSM_CUDA_CHECK(cudaGetLastError());
-      if (!partial.empty())
-        CULSM_CUDA_CHECK(
-            cudaMemcpyAsync(partial.data(), out, partial.size() * sizeof(real), cudaMemcpyDeviceToHost, stream_));
+      if (2 * ns + np > 0)
+        CULSM_CUDA_CHECK(cudaMemcpyAsync(partial, out, (2 * ns + np) * sizeof(real), cudaMemcpyDeviceToHost, stream_));
       if (nf > 0) {
         reaction_kernel<<<blocks_for(nf), kBlock, 0, stream_>>>(p, fixed_particles_.get(), nf, reaction_.get());
         CULSM_CUDA_CHECK(cudaGetLastError());
-        CULSM_CUDA_CHECK(cudaMemcpyAsync(forces.data(), reaction_.get(), forces.size() * sizeof(real),
-                                         cudaMemcpyDeviceToHost, stream_));
+        CULSM_CUDA_CHECK(cudaMemcpyAsync(forces, reaction_.get(), 3 * nf * sizeof(real), cudaMemcpyDeviceToHost, stream_));
       }
       if (nt > 0) {  // one kernel and one copy however many scenes a packed ensemble holds
         anchor_kernel<<<blocks_for(nt), kBlock, 0, stream_>>>(p, anchor_dev_.get(), nt, anchor_out_.get());
         CULSM_CUDA_CHECK(cudaGetLastError());
-        CULSM_CUDA_CHECK(cudaMemcpyAsync(anchor.data(), anchor_out_.get(), anchor.size() * sizeof anchor[0],
+        CULSM_CUDA_CHECK(cudaMemcpyAsync(anchor_host, anchor_out_.get(), nt * sizeof anchor_host[0],
                                          cudaMemcpyDeviceToHost, stream_));
       }
       CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
     });
+    const std::vector<std::array<real, 3>> anchor(anchor_host, anchor_host + nt);
     std::vector<std::array<real, 3>> reaction(model_.mass.size(), {0, 0, 0});
     for (int64_t k = 0; k < nf; ++k)  // particle order, as the CPU backend
       for (int c = 0; c < model_.dim; ++c) reaction[model_.type[model_.fixed_particles[k]]][c] += forces[c * nf + k];
@@ -566,13 +594,13 @@ class CudaBackend final : public Backend {
   }
 
   int64_t first_unstable() override {
-    unsigned long long first = ~0ull;
-    CULSM_CUDA_CHECK(cudaMemcpyAsync(counter_.get(), &first, sizeof first, cudaMemcpyHostToDevice, stream_));
+    unsigned long long* first = first_host_.reserve(1);
+    CULSM_CUDA_CHECK(cudaMemsetAsync(counter_.get(), 0xff, sizeof *first, stream_));  // ~0: none found
     dispatch([&](auto p) { nonfinite_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p, counter_.get()); });
     CULSM_CUDA_CHECK(cudaGetLastError());
-    CULSM_CUDA_CHECK(cudaMemcpyAsync(&first, counter_.get(), sizeof first, cudaMemcpyDeviceToHost, stream_));
+    CULSM_CUDA_CHECK(cudaMemcpyAsync(first, counter_.get(), sizeof *first, cudaMemcpyDeviceToHost, stream_));
     CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
-    return first == ~0ull ? -1 : static_cast<int64_t>(first);
+    return *first == ~0ull ? -1 : static_cast<int64_t>(*first);
   }
 
  private:
@@ -822,6 +850,9 @@ class CudaBackend final : public Backend {
   DeviceBuffer<int32_t> type_, fixed_mask_, si_, sj_, entry_, fixed_particles_;
   DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, reaction_, stress_, partial_;
   DeviceBuffer<unsigned long long> counter_;
+  PinnedArray<real> partial_host_, forces_host_;  // observe()'s copies
+  PinnedArray<std::array<real, 3>> anchor_host_;
+  PinnedArray<unsigned long long> first_host_;    // first_unstable()'s
   DeviceBuffer<int64_t> anchor_dev_;
   DeviceBuffer<real> anchor_out_;
   std::vector<Segment> table_parts_;
