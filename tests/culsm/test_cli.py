@@ -112,3 +112,15 @@ def test_ensemble_reports_each_failed_scene_and_exits_with_the_first_code(culsm_
     assert (tmp_path / "a.csv").read_text() == (tmp_path / "alone.csv").read_text()
     missing = culsm(culsm_bin, "--ensemble", "nolist", cwd=tmp_path)
     assert missing.returncode == 2 and "nolist: cannot open ensemble list" in missing.stderr
+
+
+def test_a_run_refused_at_once_exits_while_cuda_comes_up(culsm_bin: Path, tmp_path: Path) -> None:
+    """The CUDA context is created on a thread while the script is read; a script refused within
+    milliseconds must still exit (on an H100, before the exit waited for that thread, about half
+    of such runs hung in the CUDA runtime's teardown). Without a GPU this runs the same path to
+    an immediate driver error, so it passes trivially there; the device run is the real check."""
+    script = tmp_path / "in.s"
+    script.write_text(f"read_data {GOOD}\nbond 1 leb 1e-3 10 10.1\nrun 37 1\n")
+    for _ in range(12):
+        res = subprocess.run([str(culsm_bin), "--quiet", str(script)], capture_output=True, text=True, timeout=30)
+        assert res.returncode == 3 and "refused before the first step" in res.stderr, res.stderr

@@ -123,8 +123,12 @@ std::vector<std::string> read_lines(std::istream& in) {
 int main(int argc, char** argv) {
   culsm::Session session;
   session.options = parse_options(argc, argv);
-  // the CUDA context comes up while the script reads and bonds its input
+  // the CUDA context comes up while the script reads and bonds its input; every return waits
+  // for it (finish_cuda_initialisation says why)
   if (session.options.backend != culsm::BackendChoice::cpu) culsm::start_cuda_initialisation();
+  struct WaitForCuda {
+    ~WaitForCuda() { culsm::finish_cuda_initialisation(); }
+  } wait_for_cuda;
   try {
     if (!session.options.ensemble.empty()) return culsm::run_ensemble(session.options, session.options.ensemble);
     std::vector<std::string> lines;

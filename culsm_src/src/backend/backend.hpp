@@ -117,6 +117,10 @@ int cuda_device_count();
 // so that it overlaps reading and bonding the input; cuda_device_count() waits for it. A no-op
 // without CUDA or when called again.
 void start_cuda_initialisation();
+// Waits for that thread. Call it before the process exits: a run refused before its first step
+// exits within milliseconds, and exit handlers that tear the CUDA runtime down while the thread
+// is still creating the context deadlock (seen on an H100: about half of such runs hung).
+void finish_cuda_initialisation();
 std::unique_ptr<Backend> make_cuda_backend(StepChoice step = StepChoice::automatic,
                                            Precision precision = Precision::float64);
 

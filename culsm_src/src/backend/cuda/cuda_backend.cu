@@ -898,6 +898,10 @@ void start_cuda_initialisation() {
   });
 }
 
+void finish_cuda_initialisation() {
+  if (initialisation().valid()) initialisation().wait();
+}
+
 int cuda_device_count() {
   static const int count = initialisation().valid() ? initialisation().get() : query_device_count();
   return count;
