@@ -38,8 +38,8 @@ from imagemech.analysis.compare import (compare_energies, compare_fields, compar
                                         compare_stress_strain, save_figure)
 from imagemech.analysis.fields import stress_field, strain_field
 from imagemech.analysis.fracture import broken_from_data
-from imagemech.analysis.properties import (Side, clamp_separation, crack_length, lattice_cross_section,
-                                           material_properties, properties_table,
+from imagemech.analysis.properties import (DEFAULT_MIN_FIT_R2, Side, clamp_separation, crack_length,
+                                           lattice_cross_section, material_properties, properties_table,
                                            stress_strain_from_thermo)
 from imagemech.analysis.tables import provenance, write_table
 from imagemech.culsm import culsm_version, run_culsm_scene
@@ -64,6 +64,8 @@ class ValidationSpec:
     atom_area: float | None = None     # per-particle area for stress (None: bin area)
     field_step: int | None = None      # dump step of the Fig. 6 maps (None: last before a break)
     failure_fraction: float = 0.1
+    min_fit_r2: float = DEFAULT_MIN_FIT_R2  # the modulus needs a positive slope and this R^2
+    startup_steps: int = 0             # steps of the grips' start-up transient the peak search skips
     nranks: int = 1
     method: BreakMethod = "shiftcut+break"
     neighbor: NeighborSetting = "paper4"
@@ -140,7 +142,8 @@ def run_validation(scene: Scene, spec: ValidationSpec, outdir: Path | str) -> Va
                                               axis=spec.axis)
               for name, th in (("CuLSM", cres.thermo), ("LAMMPS", lres.thermo))}
     ss, fig = compare_stress_strain(curves["CuLSM"], curves["LAMMPS"], fit_window=spec.fit_window,
-                                    failure_fraction=spec.failure_fraction)
+                                    failure_fraction=spec.failure_fraction, min_fit_r2=spec.min_fit_r2,
+                                    startup_steps=spec.startup_steps)
     files = {"stress_strain": save_figure(fig, outdir, "stress_strain")}
 
     # --- energies (Fig. 4B) ---
@@ -201,7 +204,8 @@ def run_validation(scene: Scene, spec: ValidationSpec, outdir: Path | str) -> Va
         if crack[name] > 0:  # fracture energy needs a crack
             p = material_properties(curves[name], fit_window=spec.fit_window,
                                     failure_fraction=spec.failure_fraction, thermo=th,
-                                    crack_length=crack[name])
+                                    crack_length=crack[name], min_fit_r2=spec.min_fit_r2,
+                                    startup_steps=spec.startup_steps)
         t = properties_table(p, {"engine": name, **prov})
         t["crack_length"] = crack[name]
         props.append(t)

@@ -94,3 +94,17 @@ def test_command_line(tmp_path, notched_data, culsm_bin, capsys):
 def test_spec_errors():
     with pytest.raises(ValueError, match="lacks required key 'fit_window'"):
         spec_from_mapping({"left": 3, "right": 4})
+
+
+def test_the_peak_search_and_fit_settings_reach_both_engines_properties(notched_data, culsm_bin, tmp_path):
+    """startup_steps and min_fit_r2 of the validation mapping are those the properties use: a
+    transient longer than the run leaves no strength for either engine, with the reason."""
+    spec = spec_from_mapping({"left": 3, "right": 4, "fit_window": [0.002, 0.008], "min_fit_r2": 1.0,
+                              "startup_steps": 10_000})
+    assert spec.min_fit_r2 == 1.0 and spec.startup_steps == 10_000
+    scene = pull_scene(notched_data, speed=0.002, steps=2000, every=200, damping=0.05)
+    props = run_validation(scene, spec, tmp_path).properties.set_index(["engine", "quantity"])
+    for engine in ("CuLSM", "LAMMPS"):
+        assert pd.isna(props.loc[(engine, "tensile_strength"), "value"])
+        assert props.loc[(engine, "tensile_strength"), "note"].startswith("not determined: the run ends within")
+        assert pd.isna(props.loc[(engine, "youngs_modulus"), "value"])  # R^2 >= 1: only an exactly linear curve
