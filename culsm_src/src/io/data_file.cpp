@@ -137,9 +137,20 @@ System read_data_file(const std::string& path) {
   if (h.nbonds < 0 || h.nbond_types < 0) fail(header_end, "negative bond counts");
   if (h.nbonds > 0 && h.nbond_types <= 0) fail(header_end, "bonds given but 'bond types' is missing");
   if (h.natoms > INT32_MAX || h.nbonds > INT32_MAX) fail(header_end, "more than 2^31 atoms or bonds");
+  // Every type has a table entry from the start (a later `mass T` or `bond T` may name any), so
+  // a type count is capped, not only checked against memory: the fuzzer found a header of 6.7e18
+  // bond types. 2^20 is thousands of times what a lattice model uses (phases x shells).
+  constexpr int64_t kMaxTypes = int64_t{1} << 20;
+  if (h.ntypes > kMaxTypes || h.nbond_types > kMaxTypes)
+    fail(header_end, "more than " + std::to_string(kMaxTypes) + " atom types or bond types (header: " +
+                         std::to_string(h.ntypes) + " and " + std::to_string(h.nbond_types) + ")");
   // Refused here, before any per-atom array exists, rather than in a bad_alloc halfway through.
-  require_host_memory(scene_host_bytes(h.natoms, h.nbonds), path + ": a scene of " + std::to_string(h.natoms) +
-                                                                " atoms and " + std::to_string(h.nbonds) + " bonds");
+  const uint64_t type_tables = static_cast<uint64_t>(h.ntypes + 1) * sizeof(ParticleType) +
+                               static_cast<uint64_t>(h.nbond_types + 1) * sizeof(SpringType);
+  require_host_memory(scene_host_bytes(h.natoms, h.nbonds) + type_tables,
+                      path + ": a scene of " + std::to_string(h.natoms) + " atoms, " + std::to_string(h.nbonds) +
+                          " bonds, " + std::to_string(h.ntypes) + " atom types and " + std::to_string(h.nbond_types) +
+                          " bond types");
 
   System sys;
   sys.box = h.box;
