@@ -148,9 +148,8 @@ System read_data_file(const std::string& path) {
   const uint64_t type_tables = static_cast<uint64_t>(h.ntypes + 1) * sizeof(ParticleType) +
                                static_cast<uint64_t>(h.nbond_types + 1) * sizeof(SpringType);
   require_host_memory(scene_host_bytes(h.natoms, h.nbonds) + type_tables,
-                      path + ": a scene of " + std::to_string(h.natoms) + " atoms, " + std::to_string(h.nbonds) +
-                          " bonds, " + std::to_string(h.ntypes) + " atom types and " + std::to_string(h.nbond_types) +
-                          " bond types");
+                      path + ": a scene of " + std::to_string(h.natoms) + " atoms and " + std::to_string(h.nbonds) +
+                          " bonds");
 
   System sys;
   sys.box = h.box;
