@@ -39,11 +39,21 @@ std::string comment_of(std::string_view line) {
 
 void fail(const Where& at, const std::string& msg) { throw InputError(at.file, at.line, msg); }
 
+namespace {
+
+// strtod and strtoll accept one leading '+', std::from_chars does not: drop it (a second sign
+// stays, so "+-1" and "++1" are still refused).
+std::string_view without_plus(std::string_view tok) {
+  if (tok.size() > 1 && tok.front() == '+' && tok[1] != '-' && tok[1] != '+') tok.remove_prefix(1);
+  return tok;
+}
+
+}  // namespace
+
 // std::from_chars: locale-free and correctly rounded like strtod, without a NUL-terminated copy.
 // strtod's other spellings are kept: a leading '+', and "inf"/"nan", refused as not finite.
 real parse_real(std::string_view tok, const Where& at, const char* what) {
-  std::string_view digits = tok;
-  if (digits.size() > 1 && digits.front() == '+' && digits[1] != '-' && digits[1] != '+') digits.remove_prefix(1);
+  const std::string_view digits = without_plus(tok);
   double v = 0.0;
   const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
   if (ec == std::errc::invalid_argument || end != digits.data() + digits.size())
@@ -54,8 +64,7 @@ real parse_real(std::string_view tok, const Where& at, const char* what) {
 }
 
 int64_t parse_int(std::string_view tok, const Where& at, const char* what) {
-  std::string_view digits = tok;
-  if (digits.size() > 1 && digits.front() == '+' && digits[1] != '-' && digits[1] != '+') digits.remove_prefix(1);
+  const std::string_view digits = without_plus(tok);
   long long v = 0;
   const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v, 10);
   if (ec == std::errc::invalid_argument || end != digits.data() + digits.size())
