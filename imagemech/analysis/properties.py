@@ -202,8 +202,7 @@ def modulus_rejection(slope: float, r2: float, window: tuple[float, float], min_
     clamp reaction is mostly stress waves) gives a number that changes sign with the window: both
     are reported as not determined rather than as a value.
     """
-    if not 0.0 <= min_r2 <= 1.0:
-        raise ValueError(f"min_fit_r2 must be in [0, 1], got {min_r2}")
+    _check_min_r2(min_r2)
     why = ([] if slope > 0 else ["slope not positive"]) + ([] if r2 >= min_r2 else [f"R^2 below {min_r2:g}"])
     if not why:
         return None
@@ -211,11 +210,15 @@ def modulus_rejection(slope: float, r2: float, window: tuple[float, float], min_
             f"and R^2 {r2:.3g} ({'; '.join(why)})")
 
 
+def _check_min_r2(min_r2: float) -> None:
+    if not 0.0 <= min_r2 <= 1.0:  # NaN fails too
+        raise ValueError(f"min_fit_r2 must be in [0, 1], got {min_r2}")
+
+
 def _fit_modulus(curve: StressStrainCurve, window: tuple[float, float],
                  min_r2: float) -> tuple[float | None, float | None, str | None]:
     """(E or None, R^2 or None, why E is None): a window with too few points is not determined."""
-    if not 0.0 <= min_r2 <= 1.0:
-        raise ValueError(f"min_fit_r2 must be in [0, 1], got {min_r2}")
+    _check_min_r2(min_r2)  # a bad setting is an error even where no fit is made
     n = int(np.count_nonzero((curve.strain >= window[0]) & (curve.strain <= window[1])))
     if n < 3:
         return None, None, (f"not determined: {n} thermo row{'s' * (n != 1)} with strain in "
@@ -239,13 +242,13 @@ def _peak(curve: StressStrainCurve, startup_steps: int) -> tuple[int | None, str
     after = np.flatnonzero(curve.step - curve.step[0] >= startup_steps)
     if after.size == 0:
         return None, (f"not determined: the run ends within its start-up transient (the first {startup_steps} "
-                      "steps, a wave transit of the gauge length)")
+                      "steps)")
     ipk = int(after[0] + np.argmax(curve.stress[after[0]:]))
     before = curve.stress[: after[0]]
     if before.size and before.max() > curve.stress[ipk]:
         i0 = int(np.argmax(before))
         return ipk, (f"the start-up reaction, {before.max():.4g} at strain {curve.strain[i0]:.3g} (within the first "
-                     f"{startup_steps} steps, a wave transit of the gauge length), is the grips' impact, not "
+                     f"{startup_steps} steps, the start-up transient), is the grips' impact, not "
                      "the material's strength, and is left out")
     return ipk, None
 
