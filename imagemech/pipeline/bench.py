@@ -52,7 +52,7 @@ def cores_needed(variant: str, culsm_threads: int) -> int:
     return int(arg) if engine == "lammps" else (1 if arg == "cuda" else int(culsm_threads))
 
 
-def bench_step(scene_json: str, binary: str, variant: str, result: str, steps: Any = None,
+def bench_step(scene_json: str, variant: str, result: str, binary: str | None = None, steps: Any = None,
                culsm_threads: int = 1, method: str = "shiftcut+break", neighbor: str = "paper4",
                threads: int | None = None) -> None:
     """Rule ``bench``: one timing run; result JSON with wall time, size and device. A variant
@@ -77,6 +77,8 @@ def bench_step(scene_json: str, binary: str, variant: str, result: str, steps: A
         doc: dict[str, Any] = {"scene": analysis["name"], "variant": variant, "engine": engine,
                                "natoms": analysis["natoms"], "nbonds": analysis["nbonds"], "steps": scene.steps}
         if engine == "culsm":
+            if not binary:
+                raise ValueError(f"bench {variant}: no engine binary given (rule input 'binary')")
             res, prov, _ = run_engine(scene, scratch, binary=binary, backend=str(arg), threads=culsm_threads,
                                       name=f"bench {variant}")
             doc.update({"wall_s": res.wall_s, "backend": prov.get("backend", arg), "threads": culsm_threads,

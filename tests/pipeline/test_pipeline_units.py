@@ -253,7 +253,7 @@ def test_a_variant_wider_than_the_job_is_not_timed(tmp_path):
     scene_json = tmp_path / "scene.json"
     scene_json.write_text(json.dumps(scenes.oscillator_scene("osc", cfg, str(tmp_path / "osc.data"))))
     out = tmp_path / "lammps-4.json"
-    bench.bench_step(str(scene_json), "/nonexistent/culsm", "lammps-4", str(out), threads=2)
+    bench.bench_step(str(scene_json), "lammps-4", str(out), binary="/nonexistent/culsm", threads=2)
     doc = json.loads(out.read_text())
     assert doc["status"] == "not timed: needs 4 cores, the job had 2 (--cores)" and "wall_s" not in doc
     timed = tmp_path / "culsm-cpu.json"

@@ -4,6 +4,7 @@ default config (shared by the tests below), reruns."""
 from __future__ import annotations
 
 import json
+import os
 import re
 
 import pytest
@@ -173,6 +174,23 @@ def test_rerun_after_a_finished_run_does_nothing(default_run):
     res = snakemake(["-n", "--configfile", str(default_run.config)], default_run.workdir)
     assert res.returncode == 0
     assert "Nothing to be done" in res.output, res.output[-3000:]
+
+
+def test_a_rebuilt_engine_reruns_the_culsm_jobs_and_not_the_lammps_ones(default_run):
+    binary = default_run.workdir / "culsm"  # this run's engine.binary (a prebuilt engine)
+    before = binary.stat()
+    os.utime(binary, ns=(before.st_atime_ns, before.st_mtime_ns + 10**12))  # "rebuilt" 1000 s later
+    try:
+        res = snakemake(["-n", "--configfile", str(default_run.config)], default_run.workdir)
+    finally:
+        os.utime(binary, ns=(before.st_atime_ns, before.st_mtime_ns))
+    assert res.returncode == 0, res.output[-3000:]
+    jobs = planned_jobs(res.output)
+    rules = {r for r, _ in jobs}
+    assert {"culsm", "compare", "properties", "report"} <= rules, jobs
+    assert not rules & {"image", "segment", "lattice", "scene", "lammps"}, jobs
+    benched = {w["variant"] for r, w in jobs if r == "bench"}
+    assert benched and all(v.startswith("culsm-") for v in benched), benched
 
 
 def test_changing_one_scenes_input_reruns_only_that_scene(default_run):

@@ -6,7 +6,8 @@
 rule bench:
     input:
         scene_json=L.scene_json(),
-        binary=ENGINE,
+        # Only CuLSM timings depend on the engine: rebuilding it does not rerun the LAMMPS ones.
+        binary=lambda wildcards: ENGINE if wildcards.variant.startswith("culsm") else [],
     output:
         result=L.bench("{scene}/{variant}.json"),
     log:
