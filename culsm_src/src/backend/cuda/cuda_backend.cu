@@ -35,7 +35,13 @@ constexpr int kBlock = 256;
 constexpr int kReduceBlock = 256;       // threads per reduction block (power of two)
 constexpr int64_t kMaxGraphSteps = 1000;  // longer batches replay several graphs (same bits)
 // Threads per block of the persistent batch: small blocks spread a small scene over more SMs.
-constexpr int kPersistentBlock = 128;
+// A build-time knob (-DCULSM_PERSISTENT_BLOCK=N in CMAKE_CUDA_FLAGS) for timing other sizes.
+#ifndef CULSM_PERSISTENT_BLOCK
+#define CULSM_PERSISTENT_BLOCK 128
+#endif
+constexpr int kPersistentBlock = CULSM_PERSISTENT_BLOCK;
+static_assert(kPersistentBlock >= 32 && kPersistentBlock <= 1024 && kPersistentBlock % 32 == 0,
+              "CULSM_PERSISTENT_BLOCK: a multiple of the warp size, at most 1024");
 // `--step auto` runs the persistent batch up to this size: measured on an H100 it is 1.15x the
 // graph at 12k-47k particles, 1.07x at 1M and 0.97x at 4M (bench/RESULTS.md, fourth session).
 constexpr int64_t kPersistentAutoMaxParticles = 2000000;
