@@ -3,13 +3,18 @@ neither snakemake nor jsonschema (so the workflow's `study_accuracy` rule cannot
 
   here:    python bench/accuracy_on_device.py prepare .gl/acc          (after `make studies`)
   device:  python3 bench/accuracy_on_device.py run .gl/acc $OUT build-gpu/bin/culsm [SCENE ...]
+  here:    python bench/accuracy_on_device.py collect bench/results/accuracy_gpu.csv DATE OUTDIR...
 
 `prepare` writes the validated `studies.accuracy` settings of config/studies.yaml and each
 reference scene's scene.json with its data file beside it (carry the folder). `run` sweeps the
 CUDA rows (threads do not apply to CUDA: one) against a reference run on that machine's CPU, and
 writes acc_SCENE.csv and acc_SCENE.json (the rows and meta of `imagemech.studies.accuracy`) and
 acc.log (one line per engine run, so a timed-out call still says how far it got). Each CUDA run
-has a 20 s limit: a hang is a `failed` row, not a lost call.
+has a 20 s limit: a hang is a `failed` row, not a lost call. `collect` writes the CUDA rows of
+those folders (a later folder's scene replaces an earlier one's), with the card (the first line
+of the folder's machine.txt: nvidia-smi's name, memory, driver), the engine version of each
+scene's meta and the date, to the records file the workflow's accuracy table
+reads (config/studies.yaml `studies.accuracy.records`; imagemech.studies.accuracy_records).
 """
 
 from __future__ import annotations
@@ -83,11 +88,34 @@ def run(folder: Path, out: Path, binary: str, names: list[str]) -> None:
         log.write(f"== {name}: {len(df)} rows, {int((df['status'] == 'ok').sum())} ok, {time.time() - t0:.1f} s\n")
 
 
+def collect(target: Path, date: str, folders: list[Path]) -> None:
+    import pandas as pd
+
+    scenes: dict[str, pd.DataFrame] = {}
+    for folder in folders:
+        machine = (folder / "machine.txt").read_text(encoding="utf-8").splitlines()[0].strip()
+        for csv in sorted(folder.glob("acc_*.csv")):
+            meta = json.loads(csv.with_suffix(".json").read_text(encoding="utf-8"))
+            df = pd.read_csv(csv)
+            df = df[df["backend"] == "cuda"].assign(machine=machine, version=meta["capabilities"]["version"], date=date)
+            scenes[meta["scene"]] = df
+    if not scenes:
+        sys.exit(f"collect: no acc_*.csv in {', '.join(map(str, folders))}")
+    rows = pd.concat(scenes.values(), ignore_index=True)
+    with open(target, "w", encoding="utf-8") as fh:
+        fh.write("# The accuracy study's CUDA rows, recorded on a GPU machine by bench/accuracy_on_device.py (run, then\n"
+                 "# collect); read by the workflow's accuracy table (imagemech.studies.accuracy_records).\n"
+                 f"# Sources: {', '.join(str(f) for f in folders)}\n")
+        rows.to_csv(fh, index=False)
+
+
 if __name__ == "__main__":
     sys.path.insert(0, str(REPO))
     if len(sys.argv) >= 3 and sys.argv[1] == "prepare":
         prepare(Path(sys.argv[2]))
     elif len(sys.argv) >= 5 and sys.argv[1] == "run":
         run(Path(sys.argv[2]), Path(sys.argv[3]), sys.argv[4], sys.argv[5:])
+    elif len(sys.argv) >= 5 and sys.argv[1] == "collect":
+        collect(Path(sys.argv[2]), sys.argv[3], [Path(a) for a in sys.argv[4:]])
     else:
         sys.exit(__doc__)

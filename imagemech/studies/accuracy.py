@@ -455,6 +455,36 @@ def precision_recommendation(df: pd.DataFrame, dt_fraction: float | None,
                       f"float64's by at most {departure:.2g} (absolute, any metric, any swept setting)"}
 
 
+def backend_recommendation(df: pd.DataFrame, settings: Settings, dt_fraction: float | None) -> dict[str, str]:
+    """Per scene, the faster backend at the recommended dt (the largest swept dt within
+    ``dt_fraction`` of the estimate; all of them when none is recommended), float64, one thread,
+    the base cadence; the reason names the machine of each timing (``machine`` column, where rows
+    recorded on a GPU machine stand beside this machine's)."""
+    _, _, t_base, c_base = settings.base
+    ok = df[(df["status"] == OK) & (df["precision"] == "float64") & (df["threads"] == t_base) & (df["cadence"] == c_base)]
+    if dt_fraction is not None:
+        ok = ok[ok["dt_over_estimate"] <= dt_fraction * (1 + 1e-9)]
+    picks, parts = {}, []
+    for scene, g in ok.groupby("scene"):
+        g = g[g["dt"] == g["dt"].max()] if dt_fraction is not None else g
+        walls = {b: float(gb["wall_s"].median()) for b, gb in g.groupby("backend")}
+        if len(walls) < 2:
+            continue
+        where = {b: str(gb["machine"].iloc[0]) for b, gb in g.groupby("backend")} if "machine" in g else {}
+        picks[scene] = min(walls, key=walls.__getitem__)
+        parts.append(f"{scene} ({int(g['natoms'].iloc[0])} particles): " + ", ".join(
+            f"{b} {w:.3g} s" + (f" on {where[b]}" if b in where else "") for b, w in sorted(walls.items()))
+            + f" -> {picks[scene]}")
+    if not picks:
+        return {"setting": "backend", "value": "cpu", "reason": "no scene has finished runs on both backends"}
+    value = next(iter(picks.values())) if len(set(picks.values())) == 1 else \
+        "by scene: " + ", ".join(f"{s} {b}" for s, b in picks.items())
+    at = "at the recommended dt" if dt_fraction is not None else "over the swept dt"
+    return {"setting": "backend", "value": value,
+            "reason": f"median wall time {at} (float64, {t_base} thread, cadence {c_base}); both backends give the "
+                      "same errors (the same discrete trajectory): " + "; ".join(parts)}
+
+
 def recommendations(df: pd.DataFrame, meta: Sequence[Mapping[str, Any]], settings: Settings,
                     targets: Mapping[str, float]) -> pd.DataFrame:
     """One row per setting (dt, precision, backend, threads, output cadence) with the reason."""
@@ -486,10 +516,7 @@ def recommendations(df: pd.DataFrame, meta: Sequence[Mapping[str, Any]], setting
                      "reason": f"the only precision this build runs (mixed: {mixed})"})
     cuda = df[df["backend"] == "cuda"]
     if (cuda["status"] == OK).any():
-        ok = df[df["status"] == OK]
-        tc, tg = ok[ok["backend"] == "cpu"]["wall_s"].median(), ok[ok["backend"] == "cuda"]["wall_s"].median()
-        rows.append({"setting": "backend", "value": "cuda" if tg < tc else "cpu",
-                     "reason": f"median wall cpu {tc:.3g} s, cuda {tg:.3g} s (same errors: the backends give the same bits)"})
+        rows.append(backend_recommendation(df, settings, min(fractions) if fractions else None))
     else:
         rows.append({"setting": "backend", "value": "cpu",
                      "reason": ("cuda: " + ", ".join(sorted(set(cuda["status"]))) + " (culsm --version lists no CUDA device)")
@@ -577,16 +604,19 @@ def pareto_figure(df: pd.DataFrame, path: str) -> None:
     for ax, metric in zip(axes.ravel(), METRICS):
         for k, (scene, g) in enumerate(ok.groupby("scene")):
             g = g[g[metric] > 0]
-            for t, gt in g.groupby("threads"):
-                ax.loglog(gt["wall_s"], gt[metric], marker.get(int(t), "x"), color=f"C{k}", ms=4, alpha=0.6, ls="none",
-                          label=f"{scene}, {t} thr" if metric == METRICS[0] else None)
+            for (b, t), gt in g.groupby(["backend", "threads"]):
+                ax.loglog(gt["wall_s"], gt[metric], "*" if b == "cuda" else marker.get(int(t), "x"), color=f"C{k}", ms=4,
+                          alpha=0.6, ls="none",
+                          label=(f"{scene}, " + ("cuda" if b == "cuda" else f"{t} thr")) if metric == METRICS[0] else None)
             front = pareto_front(g, metric)
             ax.loglog(front["wall_s"], front[metric], "-", color=f"C{k}", lw=1.2)
         ax.set_title(TITLES[metric], fontsize=9)
         ax.set_xlabel("median wall time (s)", fontsize=8)
         ax.set_ylabel("r0" if metric == "crack_distance" else "relative error", fontsize=8)
     axes[0, 0].legend(fontsize=6)
-    fig.suptitle("Run time against error: every configuration that ran; lines are the Pareto fronts", fontsize=9)
+    hosts = sorted(set(ok["machine"])) if "machine" in ok else []
+    fig.suptitle("Run time against error: every configuration that ran; lines are the Pareto fronts"
+                 + (f" (timed on: {'; '.join(hosts)})" if len(hosts) > 1 else ""), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -106,10 +106,11 @@ def fig7_threads(cfg: Mapping[str, Any]) -> int:
     return max(parse_variant(v).threads for v in cfg["fig7"]["variants"])
 
 
-def records_path(cfg: Mapping[str, Any], repo: Path | str) -> str | None:
-    """The Fig. 7 GPU-record file, resolved against the repository; None when not configured or
-    absent (a study without GPU records is still complete: culsm-cuda rows say "no GPU here")."""
-    rel = cfg["fig7"]["records"]
+def records_path(cfg: Mapping[str, Any], repo: Path | str, study: str = "fig7") -> str | None:
+    """The GPU-record file of ``study`` (fig7 or accuracy), resolved against the repository; None
+    when not configured or absent (a study without GPU records is still complete: its CUDA rows
+    say "no GPU here")."""
+    rel = cfg[study]["records"]
     if not rel:
         return None
     path = Path(rel) if Path(rel).is_absolute() else Path(repo) / rel

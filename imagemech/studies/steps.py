@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -18,7 +19,8 @@ import pandas as pd
 
 from imagemech.analysis.tables import write_table
 from imagemech.pipeline.scenes import load_analysis, load_scene
-from imagemech.studies import accuracy, fig7, hardcases, stability
+from imagemech.pipeline.bench import cpu_model
+from imagemech.studies import accuracy, accuracy_records, fig7, hardcases, stability
 from imagemech.studies.config import accuracy_settings, stability_scene
 from imagemech.studies.engine import probe
 
@@ -67,10 +69,13 @@ def accuracy_step(scene_json: str, binary: str, table: str, meta: str, settings:
 
 
 def accuracy_table_step(tables: Sequence[str], metas: Sequence[str], settings: Mapping[str, Any], table: str,
-                        recommended: str, orders: str, pareto: str, convergence: str) -> None:
-    """Rule ``study_accuracy_table``: one table, the order fits, the recommendations, two figures."""
+                        recommended: str, orders: str, pareto: str, convergence: str, records: str | None = None) -> None:
+    """Rule ``study_accuracy_table``: one table (with the CUDA rows recorded on a GPU machine where
+    this one has none), the order fits, the recommendations, two figures."""
     st = accuracy_settings(settings)
     df = pd.concat([pd.read_csv(t) for t in tables], ignore_index=True)
+    recorded = accuracy_records.read_records(records) if records else pd.DataFrame()
+    df = accuracy_records.with_records(df, recorded, f"{cpu_model()} ({os.cpu_count()} cores)", records or "")
     meta = [json.loads(Path(m).read_text(encoding="utf-8")) for m in metas]
     write_table(df, table)
     rows = []

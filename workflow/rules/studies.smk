@@ -19,6 +19,7 @@ STUDY_BENCHMARKS = f"{BENCHMARKS}/studies"
 FIG7_THREADS = studies_config.fig7_threads(STUDIES)
 REPORT_INPUTS = studies_config.report_inputs(STUDIES, SR)
 FIG7_RECORDS = studies_config.records_path(STUDIES, REPO)
+ACCURACY_RECORDS = studies_config.records_path(STUDIES, REPO, "accuracy")
 
 
 rule study_accuracy:
@@ -33,7 +34,8 @@ rule study_accuracy:
     benchmark:
         f"{BENCHMARKS}/studies/accuracy_{{scene}}.tsv"
     params:
-        settings=STUDIES["accuracy"],
+        # the sweep does not read the GPU records (the table rule does): changing them reruns no sweep
+        settings={k: v for k, v in STUDIES["accuracy"].items() if k != "records"},
     threads: max(STUDIES["accuracy"]["threads"])
     resources:
         timing=1,
@@ -49,6 +51,7 @@ rule study_accuracy_table:
     input:
         tables=[f"{SR}/accuracy/{s}/runs.csv" for s in STUDIES["accuracy"]["scenes"]],
         metas=[f"{SR}/accuracy/{s}/meta.json" for s in STUDIES["accuracy"]["scenes"]],
+        **({"records": ACCURACY_RECORDS} if ACCURACY_RECORDS else {}),
     output:
         table=f"{SR}/accuracy/table.csv",
         recommended=f"{SR}/accuracy/recommended.csv",

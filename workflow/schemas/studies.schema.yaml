@@ -77,6 +77,13 @@ properties:
         minimum: 1
         description: Timed repeats per configuration (interleaved; the median is reported).
         default: 3
+      records:
+        type: [string, "null"]
+        description: >
+          CSV of CUDA rows recorded on a GPU machine (bench/accuracy_on_device.py collect;
+          imagemech.studies.accuracy_records), relative to the repository; they stand in for this
+          machine's "no GPU here" rows. Null for none.
+        default: bench/results/accuracy_gpu.csv
       asymptotic_limit:
         type: number
         exclusiveMinimum: 0
