@@ -467,14 +467,14 @@ def backend_recommendation(df: pd.DataFrame, settings: Settings, dt_fraction: fl
     picks, parts = {}, []
     for scene, g in ok.groupby("scene"):
         g = g[g["dt"] == g["dt"].max()] if dt_fraction is not None else g
-        walls = {b: float(gb["wall_s"].median()) for b, gb in g.groupby("backend")}
-        if len(walls) < 2:
+        backends = dict(tuple(g.groupby("backend")))
+        if len(backends) < 2:
             continue
-        where = {b: str(gb["machine"].iloc[0]) for b, gb in g.groupby("backend")} if "machine" in g else {}
+        walls = {b: float(gb["wall_s"].median()) for b, gb in backends.items()}
         picks[scene] = min(walls, key=walls.__getitem__)
         parts.append(f"{scene} ({int(g['natoms'].iloc[0])} particles): " + ", ".join(
-            f"{b} {w:.3g} s" + (f" on {where[b]}" if b in where else "") for b, w in sorted(walls.items()))
-            + f" -> {picks[scene]}")
+            f"{b} {walls[b]:.3g} s" + (f" on {gb['machine'].iloc[0]}" if "machine" in gb else "")
+            for b, gb in sorted(backends.items())) + f" -> {picks[scene]}")
     if not picks:
         return {"setting": "backend", "value": "cpu", "reason": "no scene has finished runs on both backends"}
     value = next(iter(picks.values())) if len(set(picks.values())) == 1 else \
