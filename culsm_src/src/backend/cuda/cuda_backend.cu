@@ -42,8 +42,10 @@ constexpr int64_t kMaxGraphSteps = 1000;  // longer batches replay several graph
 constexpr int kPersistentBlock = CULSM_PERSISTENT_BLOCK;
 static_assert(kPersistentBlock >= 32 && kPersistentBlock <= 1024 && kPersistentBlock % 32 == 0,
               "CULSM_PERSISTENT_BLOCK: a multiple of the warp size, at most 1024");
-// `--step auto` runs the persistent batch up to this size: measured on an H100 it is 1.15x the
-// graph at 12k-47k particles, 1.07x at 1M and 0.97x at 4M (bench/RESULTS.md, fourth session).
+// `--step auto` runs the persistent batch up to this size where the resident one does not fit:
+// the fourth session's loop rates had it 1.15x the graph at 12k-47k particles, 1.07x at 1M and
+// 0.97x at 4M, but those rates include graph capture; per step (the sixth session's steady
+// rates, bench/RESULTS.md) the fused graph is faster at every size measured. Not retuned yet.
 constexpr int64_t kPersistentAutoMaxParticles = 2000000;
 
 int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / kBlock); }
