@@ -8,7 +8,8 @@
 #   TESTS=0 skips the tests (a benchmark-only call). $OUT holds at most 8 files (the device tool's limit).
 #   MIXED_ERROR="47000:20000" sizes:steps of the mixed-precision error check.
 #   BASE=DIR also builds the source tree DIR (e.g. an earlier commit's `git archive`) and adds the
-#   variant `base`: its fused step, so a change is timed against its baseline in the same call.
+#   variants `base` (its fused step) and `base-STEP` (its --step STEP, e.g. base-resident), in
+#   VARIANTS and CADENCE_STEPS, so a change is timed against its baseline in the same call.
 set -uo pipefail
 OUT=${OUT:-/tmp/gpu-check}
 mkdir -p "$OUT"
@@ -90,6 +91,7 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
       two-pass|fused|persistent|resident) out=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1) ;;
       mixed) out=$(build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1) ;;
       base) out=$("$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1) ;;
+      base-*) out=$("$BASE/build-gpu/bin/culsm" --backend cuda --step "${backend#base-}" "$scenes/in.$n" 2>&1) ;;
       paper) out=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1) ;;
       cpu) out=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1) ;;
       *) echo "unknown variant $backend"; exit 2 ;;
@@ -111,17 +113,37 @@ if [ "${CADENCE:-1}" = 1 ]; then
   for step in ${CADENCE_STEPS:-two-pass fused persistent resident}; do
     rm -f "$scenes"/d.*
     start=$EPOCHREALTIME
-    build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence"
+    case $step in
+      base-*) "$BASE/build-gpu/bin/culsm" --backend cuda --step "${step#base-}" --quiet "$scenes/in.cadence" ;;
+      *) build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence" ;;
+    esac
     echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/end_to_end.txt"
   done
-  # Where the wall time goes: the same script without its dumps, and with no steps at all
-  # (process start, CUDA context, reading and bonding the specimen, the stability check).
+  # Where the wall time goes: the same script without its dumps, without any output, and with no
+  # steps at all (process start, CUDA context, reading and bonding the specimen, the stability
+  # check), on the CUDA and the CPU backend; and the paper's own input path, a data file that
+  # already holds its bonds (Img2Particle's output), in full and set-up only.
   grep -v "^dump" "$scenes/in.cadence" >"$scenes/in.cadence-nodump"
+  grep -v -e "^dump" -e "^thermo" "$scenes/in.cadence" >"$scenes/in.cadence-nooutput"
   { cat "$data.setup"; printf "run 0.1 0\n"; } >"$scenes/in.cadence-setup"
-  for variant in nodump setup; do
+  [ -f "$scenes/bonded47000.data" ] || { cat "$data.setup"; printf "write_data %s/bonded47000.data\n" "$scenes"; } \
+    | build-gpu/bin/culsm --quiet
+  sed -e "s|^read_data .*|read_data $scenes/bonded47000.data|" -e "/^create_bonds/d" "$scenes/in.cadence" >"$scenes/in.cadence-bonded"
+  sed -e "s|^read_data .*|read_data $scenes/bonded47000.data|" -e "/^create_bonds/d" "$scenes/in.cadence-setup" \
+    >"$scenes/in.cadence-bonded-setup"
+  for variant in nodump nooutput setup setup:cpu bonded bonded-setup bonded-setup:cpu; do
+    backend=cuda && [ "${variant#*:}" = cpu ] && backend=cpu
     start=$EPOCHREALTIME
-    build-gpu/bin/culsm --backend cuda --step persistent --quiet "$scenes/in.cadence-$variant"
-    echo "paper cadence wall (persistent, $variant): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" | tee -a "$OUT/end_to_end.txt"
+    build-gpu/bin/culsm --backend $backend --quiet "$scenes/in.cadence-${variant%:*}"
+    echo "paper cadence wall ($backend auto, ${variant%:*}): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" \
+      | tee -a "$OUT/end_to_end.txt"
+  done
+  # The CUDA runtime's own fixed costs on this machine (bench/gpu/cuda_startup.cu), and the whole
+  # process's wall around them.
+  for rep in 1 2; do
+    start=$EPOCHREALTIME
+    build-gpu/bin/culsm_cuda_startup | tee -a "$OUT/end_to_end.txt"
+    echo "cuda_startup process wall: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" | tee -a "$OUT/end_to_end.txt"
   done
 fi
 

@@ -62,9 +62,8 @@ void GroupRun::run(int64_t end, const std::function<void(int64_t)>& progress) {
 }
 
 void GroupRun::handle(bool run_end) {
-  if (!check_finite()) return;
   std::vector<SceneRun*> halted;
-  observe_due(run_end, halted);
+  if (!inspect(run_end, halted)) return;
   for (SceneRun& sc : scenes_) {
     Session& s = *sc.s;
     if (!sc.active || s.sys.step == s.last_output_step) continue;
@@ -85,31 +84,37 @@ void GroupRun::handle(bool run_end) {
   leave();
 }
 
-// A non-finite or runaway particle fails its scene (the others go on); false when none is left.
-bool GroupRun::check_finite() {
+// The finiteness check and the observations due, in one request to the backend. A non-finite or
+// runaway particle fails its scene (the others go on, and are asked again); false when no scene
+// is left.
+bool GroupRun::inspect(bool run_end, std::vector<SceneRun*>& halted) {
   for (;;) {
-    const int64_t bad = backend_.first_unstable();
-    if (bad < 0) return true;
-    SceneRun* sc = owner_of(bad);
-    fetch_all();
-    const System& sys = sc->s->sys;
-    sc->error = std::make_exception_ptr(UnstableError(
-        "step " + std::to_string(sys.step) + ": particle id " + std::to_string(sys.id[bad - sc->part.p0]) +
-        " has a non-finite position or velocity, or moved more than the longest spring cutoff in one step: the run"
-        " is unstable (time step too large?)"));
-    sc->active = false;
-    leave();
+    std::vector<Segment> parts;
+    const std::vector<Due> who = observations_due(run_end, parts);
+    const Backend::Inspection found = backend_.inspect(parts);
+    if (found.first_unstable < 0) {
+      if (!who.empty()) take_observations(who, found.observations, halted);
+      return true;
+    }
+    fail_unstable(found.first_unstable);
     if (!any_active()) return false;
   }
 }
 
-void GroupRun::observe_due(bool run_end, std::vector<SceneRun*>& halted) {
-  struct Due {
-    SceneRun* sc;
-    bool thermo, halt;
-  };
+void GroupRun::fail_unstable(int64_t particle) {
+  SceneRun* sc = owner_of(particle);
+  fetch_all();
+  const System& sys = sc->s->sys;
+  sc->error = std::make_exception_ptr(UnstableError(
+      "step " + std::to_string(sys.step) + ": particle id " + std::to_string(sys.id[particle - sc->part.p0]) +
+      " has a non-finite position or velocity, or moved more than the longest spring cutoff in one step: the run"
+      " is unstable (time step too large?)"));
+  sc->active = false;
+  leave();
+}
+
+std::vector<GroupRun::Due> GroupRun::observations_due(bool run_end, std::vector<Segment>& parts) const {
   std::vector<Due> who;
-  std::vector<Segment> parts;
   for (SceneRun& sc : scenes_) {
     const Session& s = *sc.s;
     if (!sc.active) continue;
@@ -120,8 +125,11 @@ void GroupRun::observe_due(bool run_end, std::vector<SceneRun*>& halted) {
     who.push_back({&sc, thermo, halt});
     parts.push_back(sc.part);
   }
-  if (who.empty()) return;
-  const std::vector<Observation> obs = backend_.observe(parts);
+  return who;
+}
+
+void GroupRun::take_observations(const std::vector<Due>& who, const std::vector<Observation>& obs,
+                                 std::vector<SceneRun*>& halted) {
   for (size_t k = 0; k < who.size(); ++k) {
     SceneRun& sc = *who[k].sc;
     Session& s = *sc.s;

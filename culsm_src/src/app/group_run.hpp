@@ -42,9 +42,16 @@ class GroupRun {
 
  private:
   bool any_active() const;
+  struct Due {  // a scene's observation at this step: for thermo, for the halt check, or both
+    SceneRun* sc;
+    bool thermo, halt;
+  };
   void handle(bool run_end);
-  bool check_finite();
-  void observe_due(bool run_end, std::vector<SceneRun*>& halted);
+  bool inspect(bool run_end, std::vector<SceneRun*>& halted);
+  std::vector<Due> observations_due(bool run_end, std::vector<Segment>& parts) const;
+  void fail_unstable(int64_t particle);
+  void take_observations(const std::vector<Due>& who, const std::vector<Observation>& obs,
+                         std::vector<SceneRun*>& halted);
   void write_restarts();
   void fetch_all();
   void leave();  // scenes went inactive: reload what is left

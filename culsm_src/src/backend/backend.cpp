@@ -19,4 +19,11 @@ class HeapBuffer final : public HostBuffer {
 
 std::unique_ptr<HostBuffer> Backend::host_buffer(size_t count) { return std::make_unique<HeapBuffer>(count); }
 
+Backend::Inspection Backend::inspect(const std::vector<Segment>& parts) {
+  Inspection r;
+  r.first_unstable = first_unstable();
+  if (r.first_unstable < 0 && !parts.empty()) r.observations = observe(parts);
+  return r;
+}
+
 }  // namespace culsm

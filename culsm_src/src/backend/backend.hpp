@@ -103,6 +103,15 @@ class Backend {
   // Index of the first particle with a non-finite position or velocity, or one moving faster than
   // the longest spring cutoff per step (FlatModel::runaway_v2); -1 when there is none.
   virtual int64_t first_unstable() = 0;
+  // What the time loop asks at every output event (app/group_run.cpp): the first unstable
+  // particle and, only where there is none, the observations of `parts` (which may be empty).
+  // The default asks first_unstable() and then observe(); the CUDA backend answers both with one
+  // launch, one copy and one synchronisation, which is most of a thermo row's cost on a GPU.
+  struct Inspection {
+    int64_t first_unstable = -1;
+    std::vector<Observation> observations;  // one per part; empty when first_unstable >= 0
+  };
+  virtual Inspection inspect(const std::vector<Segment>& parts);
 };
 
 std::unique_ptr<Backend> make_cpu_backend(int threads, StepChoice step = StepChoice::automatic,

@@ -64,9 +64,22 @@ __global__ void particle_kernel(KernelData<D> p) {
   if (i < p.n) particle_body<D, W, End>(p, i);
 }
 
+// Blocks of kBlock threads the fused kernel's registers must leave room for on one SM
+// (__launch_bounds__' second argument): a build-time knob, -DCULSM_FUSED_MIN_BLOCKS=N in
+// CMAKE_CUDA_FLAGS, for timing occupancy against spills (bench/RESULTS.md); 0 leaves the
+// compiler free (70 registers in 2D at width 6: 3 blocks of 256).
+#ifndef CULSM_FUSED_MIN_BLOCKS
+#define CULSM_FUSED_MIN_BLOCKS 0
+#endif
+#if CULSM_FUSED_MIN_BLOCKS > 0
+#define CULSM_FUSED_BOUNDS __launch_bounds__(kBlock, CULSM_FUSED_MIN_BLOCKS)
+#else
+#define CULSM_FUSED_BOUNDS __launch_bounds__(kBlock)
+#endif
+
 // 32-bit thread index: n < 2^31, and the grid of blocks_for(n) blocks stays below 2^32 threads.
 template <int D, int W, StepEnd End, bool Mixed>
-__global__ void fused_kernel(KernelData<D> p) {
+__global__ void CULSM_FUSED_BOUNDS fused_kernel(KernelData<D> p) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i < p.n) fused_particle_body<D, W, End, Mixed>(p, static_cast<BodyIndex>(i));
 }
@@ -88,20 +101,55 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
   fused_batch_body<D, W, Mixed>(p, nsteps, share, [&grid] { grid.sync(); });
 }
 
+// Point-to-point barrier of the resident batch. A fused step reads only its particles' neighbours'
+// positions and writes only its own, so between two steps a block need wait only for the blocks
+// in its neighbour range (neighbour_block_ranges, device_arrays.hpp): each block publishes the
+// number of phases (the initial half step, then each fused step) it has completed, and starts
+// phase k + 1 once every block of its range has published k. Waiting for the range orders both
+// what the block reads (the range's new positions) and what it overwrites (the positions the
+// range read one step earlier, in the other buffer), so neighbouring blocks are at most one step
+// apart. Against grid.sync(): no atomic that every block of the grid hits in turn, and a slow
+// block holds back only its neighbours. Flags count on across launches from `epoch` (compared
+// as a signed difference, so wrapping is harmless) and are never reset. Release and acquire at
+// GPU scope, around a block barrier, as CUTLASS's inter-block semaphores do.
+struct StepFlags {
+  unsigned* done;        // per block: epoch + phases completed
+  const int32_t* range;  // per block: [lo, hi] of the blocks it waits for
+  unsigned epoch;
+};
+
+__device__ void publish_phase(const StepFlags& f, unsigned phase) {
+  __syncthreads();  // every thread's writes of this phase are issued before the release
+  if (threadIdx.x == 0)
+    asm volatile("st.release.gpu.global.u32 [%0], %1;" ::"l"(f.done + blockIdx.x), "r"(f.epoch + phase) : "memory");
+}
+
+__device__ void wait_for_phase(const StepFlags& f, unsigned phase) {
+  const int lo = f.range[2 * blockIdx.x], hi = f.range[2 * blockIdx.x + 1];
+  const unsigned target = f.epoch + phase;
+  for (int b = lo + static_cast<int>(threadIdx.x); b <= hi; b += static_cast<int>(blockDim.x)) {
+    unsigned seen;
+    do {
+      asm volatile("ld.acquire.gpu.global.u32 %0, [%1];" : "=r"(seen) : "l"(f.done + b) : "memory");
+    } while (static_cast<int>(seen - target) < 0);
+  }
+  __syncthreads();
+}
+
 // The persistent batch for a scene the card holds at one particle per thread (float64, a compiled
 // width): each thread keeps its particle's position, velocity, slot words and type data in
 // registers for the whole batch and the parameter sets in shared memory, so a step reads only
-// the neighbours' positions and writes its own. After a grid.sync() every other load of the
-// strided kernel goes back to L2, one dependent round trip after another; at 12k-47k particles
-// those, not bandwidth, are the step. Same arithmetic in the same order as fused_batch_body
-// (finish_component, sum_slot_forces), so the same bits.
+// the neighbours' positions and writes its own. After a barrier every other load of the strided
+// kernel goes back to L2, one dependent round trip after another; at 12k-47k particles those,
+// not bandwidth, are the step. Steps are ordered by StepFlags, not grid.sync(). Same arithmetic
+// in the same order as fused_batch_body (finish_component, sum_slot_forces), so the same bits.
 template <int D, int W>
-__global__ void __launch_bounds__(kPersistentBlock) resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
+__global__ void __launch_bounds__(kPersistentBlock)
+    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets, StepFlags flags) {
   namespace cg = cooperative_groups;
   const cg::grid_group grid = cg::this_grid();
   __shared__ SlotParams table[kSlotTypeMask + 1];
   for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
-  __syncthreads();
   const uint32_t ui = blockIdx.x * blockDim.x + threadIdx.x;
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
@@ -123,6 +171,7 @@ __global__ void __launch_bounds__(kPersistentBlock) resident_batch_kernel(Kernel
       p.x[c][i] = x[c];
     }
   }
+  publish_phase(flags, 1);  // its barrier also orders the table's fill before any use
   real* cur[D];  // positions read this step (home first), and the buffer the step writes
   real* next[D];
   CULSM_UNROLL
@@ -147,7 +196,8 @@ __global__ void __launch_bounds__(kPersistentBlock) resident_batch_kernel(Kernel
       if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
   };
   for (int64_t s = 0; s + 1 < nsteps; ++s) {
-    grid.sync();
+    const unsigned phase = static_cast<unsigned>(s) + 1;  // the phases before this step
+    wait_for_phase(flags, phase);
     if (mine) {
       real fs[D];
       force(fs);
@@ -157,10 +207,11 @@ __global__ void __launch_bounds__(kPersistentBlock) resident_batch_kernel(Kernel
         next[c][i] = x[c];
       }
     }
+    publish_phase(flags, phase + 1);
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) swap_pointers(cur[c], next[c]);
   }
-  grid.sync();
+  wait_for_phase(flags, static_cast<unsigned>(nsteps));
   if (mine) {
     real fs[D];
     force(fs);
@@ -234,57 +285,88 @@ struct BlockRange {
   int64_t begin, end;
 };
 
-// Block partial sums of term(e) with a fixed shared-memory tree: same order on every run.
-template <int D, typename Term>
-__global__ void partial_sum_kernel(KernelData<D> p, const BlockRange* blocks, Term term, real* partial) {
-  __shared__ real buf[kReduceBlock];
-  const BlockRange b = blocks[blockIdx.x];
-  const int64_t e = b.begin + threadIdx.x;
-  buf[threadIdx.x] = e < b.end ? term(p, e) : real(0);
-  __syncthreads();
+// Blocks of the one launch that answers CudaBackend::inspect, by role in grid order: per part's
+// reduction block (BlockRange) the spring energy and broken count, then the kinetic energy; then
+// the finiteness check over every particle; then the reactions on the fixed particles and the fix
+// anchors, kReduceBlock each.
+struct InspectGrid {
+  int spring_blocks = 0, particle_blocks = 0, finite_blocks = 0, reaction_blocks = 0, anchor_blocks = 0;
+  int64_t nfixed = 0, ntypes = 0;
+  int total() const { return spring_blocks + particle_blocks + finite_blocks + reaction_blocks + anchor_blocks; }
+};
+
+// Sums a[0..kReduceBlock) (and b, when given) into a[0] with a fixed shared-memory tree: the same
+// order on every run, whatever else the launch computes.
+__device__ void tree_sum(real* a, real* b) {
+  const int t = static_cast<int>(threadIdx.x);
   for (int stride = kReduceBlock / 2; stride > 0; stride /= 2) {
-    if (static_cast<int>(threadIdx.x) < stride) buf[threadIdx.x] += buf[threadIdx.x + stride];
     __syncthreads();
+    if (t < stride) {
+      a[t] += a[t + stride];
+      if (b) b[t] += b[t + stride];
+    }
   }
-  if (threadIdx.x == 0) partial[blockIdx.x] = buf[0];
 }
 
-struct SpringEnergyTerm {
-  template <int D>
-  __device__ real operator()(const KernelData<D>& p, int64_t s) const { return spring_energy_body(p, s); }
-};
-struct KineticEnergyTerm {
-  template <int D>
-  __device__ real operator()(const KernelData<D>& p, int64_t i) const { return kinetic_energy_body(p, i); }
-};
-// Counts as reals: exact below 2^53, so the tree order cannot change them.
-struct BrokenTerm {
-  template <int D>
-  __device__ real operator()(const KernelData<D>& p, int64_t s) const { return broken_body(p, s) ? real(1) : real(0); }
-};
-
-// Position of each type's fix anchor (-1: none), 3 per type.
+// out: pe partials (spring blocks), broken partials (spring blocks; counts as reals, exact below
+// 2^53), ke partials (particle blocks), reactions (3 x nfixed, component-major: summed on the host
+// in particle order, as the CPU backend does), anchors (3 per type; -1: none). first_bad: the
+// lowest particle failing finite_body (atomicMin: integers, so exact in any order).
 template <int D>
-__global__ void anchor_kernel(KernelData<D> p, const int64_t* anchor, int64_t ntypes, real* out) {
-  const int64_t t = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
-  if (t >= ntypes) return;
-  for (int c = 0; c < 3; ++c) out[3 * t + c] = (anchor[t] >= 0 && c < D) ? p.x[c][anchor[t]] : real(0);
-}
-
-// Spring force on each fixed particle (summed on the host in particle order).
-template <int D>
-__global__ void reaction_kernel(KernelData<D> p, const int32_t* particles, int64_t count, real* out) {
-  const int64_t k = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
-  if (k >= count) return;
-  const int64_t i = particles[k];
-  real acc[D];
-  for (int c = 0; c < D; ++c) acc[c] = 0;
-  for (int slot = 0; slot < p.width; ++slot) {
-    real d[D];
-    const real fac = slot_force(p, i, p.entry[slot * p.n + i], d);
-    for (int c = 0; c < D; ++c) acc[c] += fac * d[c];
+__global__ void inspect_kernel(KernelData<D> p, const BlockRange* spring_blocks, const BlockRange* particle_blocks,
+                               InspectGrid g, const int32_t* fixed, const int64_t* anchor, real* out,
+                               unsigned long long* first_bad) {
+  __shared__ real a[kReduceBlock], b[kReduceBlock];
+  const int t = static_cast<int>(threadIdx.x);
+  int block = static_cast<int>(blockIdx.x);
+  if (block < g.spring_blocks) {
+    const BlockRange r = spring_blocks[block];
+    const int64_t s = r.begin + t;
+    a[t] = s < r.end ? spring_energy_body(p, s) : real(0);
+    b[t] = s < r.end && broken_body(p, s) ? real(1) : real(0);
+    tree_sum(a, b);
+    if (t == 0) {
+      out[block] = a[0];
+      out[g.spring_blocks + block] = b[0];
+    }
+    return;
   }
-  for (int c = 0; c < D; ++c) out[c * count + k] = acc[c];
+  block -= g.spring_blocks;
+  if (block < g.particle_blocks) {
+    const BlockRange r = particle_blocks[block];
+    const int64_t i = r.begin + t;
+    a[t] = i < r.end ? kinetic_energy_body(p, i) : real(0);
+    tree_sum(a, nullptr);
+    if (t == 0) out[2 * g.spring_blocks + block] = a[0];
+    return;
+  }
+  block -= g.particle_blocks;
+  if (block < g.finite_blocks) {
+    const int64_t i = static_cast<int64_t>(block) * kReduceBlock + t;
+    if (i < p.n && !finite_body(p, i)) atomicMin(first_bad, static_cast<unsigned long long>(i));
+    return;
+  }
+  block -= g.finite_blocks;
+  real* const forces = out + 2 * g.spring_blocks + g.particle_blocks;
+  if (block < g.reaction_blocks) {
+    const int64_t k = static_cast<int64_t>(block) * kReduceBlock + t;
+    if (k >= g.nfixed) return;
+    const int64_t i = fixed[k];
+    real acc[D];
+    for (int c = 0; c < D; ++c) acc[c] = 0;
+    for (int slot = 0; slot < p.width; ++slot) {
+      real d[D];
+      const real fac = slot_force(p, i, p.entry[slot * p.n + i], d);
+      for (int c = 0; c < D; ++c) acc[c] += fac * d[c];
+    }
+    for (int c = 0; c < D; ++c) forces[c * g.nfixed + k] = acc[c];
+    return;
+  }
+  block -= g.reaction_blocks;
+  const int64_t type = static_cast<int64_t>(block) * kReduceBlock + t;
+  if (type >= g.ntypes) return;
+  real* const anchors = forces + 3 * g.nfixed;
+  for (int c = 0; c < 3; ++c) anchors[3 * type + c] = (anchor[type] >= 0 && c < D) ? p.x[c][anchor[type]] : real(0);
 }
 
 // Stress of particles [first, first + count) into out (6 x count, Voigt-major).
@@ -295,12 +377,6 @@ __global__ void stress_kernel(KernelData<D> p, int64_t first, int64_t count, rea
   real s[6];
   stress_body(p, first + k, s);
   for (int q = 0; q < 6; ++q) out[q * count + k] = s[q];
-}
-
-template <int D>
-__global__ void nonfinite_kernel(KernelData<D> p, unsigned long long* first) {
-  const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
-  if (i < p.n && !finite_body(p, i)) atomicMin(first, static_cast<unsigned long long>(i));
 }
 
 // A typed device allocation.
@@ -331,6 +407,11 @@ class DeviceBuffer {
     if (n == 0) return;
     CULSM_CUDA_CHECK(cudaMemcpyAsync(host.data(), ptr_, n * sizeof(T), cudaMemcpyDeviceToHost, stream));
     CULSM_CUDA_CHECK(cudaStreamSynchronize(stream));
+  }
+  // At least n elements (contents unspecified): grows, never shrinks, so requests of varying size
+  // do not reallocate.
+  void reserve(size_t n) {
+    if (n > size_) resize(n);
   }
   T* get() const { return ptr_; }
 
@@ -460,12 +541,18 @@ class CudaBackend final : public Backend {
     } else {
       for (auto* b : {&word_, &first_slot_}) b->resize(0);
     }
-    reaction_.resize(3 * std::max<size_t>(1, model_.fixed_particles.size()));
+    if (resident_) {
+      block_range_.upload(neighbour_block_ranges(slots_, model_.n, model_.adj.width, kPersistentBlock), stream_);
+      phase_done_.upload(std::vector<unsigned>(static_cast<size_t>(persistent_blocks_for(model_.n)), 0u), stream_);
+      phase_epoch_ = 0;
+    } else {
+      block_range_.resize(0);
+      phase_done_.resize(0);
+    }
     anchor_dev_.upload(model_.anchor, stream_);
-    anchor_out_.resize(3 * model_.anchor.size());
     stress_.resize(0);  // allocated by the first dump that wants stress (counted in check_fits)
     table_parts_.clear();  // block tables are rebuilt for the new model on the next observe
-    counter_.resize(1);
+    first_bad_.resize(1);
     forces_valid_ = sys.forces_valid;
     clear_graphs();
   }
@@ -517,59 +604,12 @@ class CudaBackend final : public Backend {
 
   Segment whole() const override { return whole_segment(model_); }
 
-  // Every part's energies and counts in three reduction launches and one synchronisation, so
-  // an ensemble of hundreds of scenes costs what one scene does.
-  std::vector<Observation> observe(const std::vector<Segment>& parts) override {
-    set_block_tables(parts);
-    const size_t ns = spring_blocks_.size(), np = particle_blocks_.size();
-    real* partial = partial_host_.reserve(2 * ns + np);
-    const int64_t nf = static_cast<int64_t>(model_.fixed_particles.size());
-    real* forces = forces_host_.reserve(static_cast<size_t>(3 * nf));
-    const int64_t nt = static_cast<int64_t>(model_.anchor.size());
-    std::array<real, 3>* anchor_host = anchor_host_.reserve(model_.anchor.size());
-    dispatch([&](auto p) {
-      real* out = partial_.get();
-      if (ns > 0) {
-        partial_sum_kernel<<<ns, kReduceBlock, 0, stream_>>>(p, spring_blocks_dev_.get(), SpringEnergyTerm{}, out);
-        partial_sum_kernel<<<ns, kReduceBlock, 0, stream_>>>(p, spring_blocks_dev_.get(), BrokenTerm{}, out + ns);
-      }
-      if (np > 0)
-        partial_sum_kernel<<<np, kReduceBlock, 0, stream_>>>(p, particle_blocks_dev_.get(), KineticEnergyTerm{},
-                                                              out + 2 * ns);
-      CULSM_CUDA_CHECK(cudaGetLastError());
-      if (2 * ns + np > 0)
-        CULSM_CUDA_CHECK(cudaMemcpyAsync(partial, out, (2 * ns + np) * sizeof(real), cudaMemcpyDeviceToHost, stream_));
-      if (nf > 0) {
-        reaction_kernel<<<blocks_for(nf), kBlock, 0, stream_>>>(p, fixed_particles_.get(), nf, reaction_.get());
-        CULSM_CUDA_CHECK(cudaGetLastError());
-        CULSM_CUDA_CHECK(cudaMemcpyAsync(forces, reaction_.get(), 3 * nf * sizeof(real), cudaMemcpyDeviceToHost, stream_));
-      }
-      if (nt > 0) {  // one kernel and one copy however many scenes a packed ensemble holds
-        anchor_kernel<<<blocks_for(nt), kBlock, 0, stream_>>>(p, anchor_dev_.get(), nt, anchor_out_.get());
-        CULSM_CUDA_CHECK(cudaGetLastError());
-        CULSM_CUDA_CHECK(cudaMemcpyAsync(anchor_host, anchor_out_.get(), nt * sizeof anchor_host[0],
-                                         cudaMemcpyDeviceToHost, stream_));
-      }
-      CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
-    });
-    const std::vector<std::array<real, 3>> anchor(anchor_host, anchor_host + nt);
-    std::vector<std::array<real, 3>> reaction(model_.mass.size(), {0, 0, 0});
-    for (int64_t k = 0; k < nf; ++k)  // particle order, as the CPU backend
-      for (int c = 0; c < model_.dim; ++c) reaction[model_.type[model_.fixed_particles[k]]][c] += forces[c * nf + k];
-    std::vector<Observation> obs(parts.size());
-    for (size_t k = 0; k < parts.size(); ++k) {
-      Observation& o = obs[k];
-      real broken = 0;
-      for (size_t b = spring_first_[k]; b < spring_first_[k + 1]; ++b) {  // block order
-        o.pe += partial[b];
-        broken += partial[ns + b];
-      }
-      for (size_t b = particle_first_[k]; b < particle_first_[k + 1]; ++b) o.ke += partial[2 * ns + b];
-      o.broken = static_cast<int64_t>(broken);
-      o.intact = parts[k].m - o.broken;
-      slice_types(reaction, anchor, parts[k], o);
-    }
-    return obs;
+  std::vector<Observation> observe(const std::vector<Segment>& parts) override { return inspect_all(parts).observations; }
+
+  Inspection inspect(const std::vector<Segment>& parts) override {
+    Inspection r = inspect_all(parts);
+    if (r.first_unstable >= 0) r.observations.clear();
+    return r;
   }
 
   std::unique_ptr<HostBuffer> host_buffer(size_t count) override { return std::make_unique<PinnedBuffer>(count); }
@@ -601,15 +641,7 @@ class CudaBackend final : public Backend {
     for (int q = 0; q < 6; ++q) out[q].assign(all.begin() + q * n, all.begin() + (q + 1) * n);
   }
 
-  int64_t first_unstable() override {
-    unsigned long long* first = first_host_.reserve(1);
-    CULSM_CUDA_CHECK(cudaMemsetAsync(counter_.get(), 0xff, sizeof *first, stream_));  // ~0: none found
-    dispatch([&](auto p) { nonfinite_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p, counter_.get()); });
-    CULSM_CUDA_CHECK(cudaGetLastError());
-    CULSM_CUDA_CHECK(cudaMemcpyAsync(first, counter_.get(), sizeof *first, cudaMemcpyDeviceToHost, stream_));
-    CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
-    return *first == ~0ull ? -1 : static_cast<int64_t>(*first);
-  }
+  int64_t first_unstable() override { return inspect_all({}).first_unstable; }
 
  private:
   template <int D>
@@ -660,6 +692,66 @@ class CudaBackend final : public Backend {
     else fn(view<3>());
   }
 
+  // The finiteness check over every particle and each part's energies, counts, reactions and
+  // anchors, in one launch (inspect_kernel), two copies and one synchronisation, however many
+  // scenes of an ensemble the parts are: at a thermo row every 100 steps of a small scene, each
+  // further launch and synchronisation costs as much as several steps.
+  Inspection inspect_all(const std::vector<Segment>& parts) {
+    if (!parts.empty()) set_block_tables(parts);  // unchanged parts keep their uploaded tables
+    InspectGrid g;
+    if (!parts.empty()) {
+      g.spring_blocks = static_cast<int>(spring_blocks_.size());
+      g.particle_blocks = static_cast<int>(particle_blocks_.size());
+      g.nfixed = static_cast<int64_t>(model_.fixed_particles.size());
+      g.ntypes = static_cast<int64_t>(model_.anchor.size());
+      g.reaction_blocks = static_cast<int>((g.nfixed + kReduceBlock - 1) / kReduceBlock);
+      g.anchor_blocks = static_cast<int>((g.ntypes + kReduceBlock - 1) / kReduceBlock);
+    }
+    g.finite_blocks = static_cast<int>((model_.n + kReduceBlock - 1) / kReduceBlock);
+    const size_t ns = static_cast<size_t>(g.spring_blocks), np = static_cast<size_t>(g.particle_blocks);
+    const size_t nf = static_cast<size_t>(g.nfixed), nt = static_cast<size_t>(g.ntypes);
+    const size_t count = 2 * ns + np + 3 * nf + 3 * nt;
+    inspect_out_.reserve(count);
+    real* host = inspect_host_.reserve(count);
+    unsigned long long* first = first_host_.reserve(1);
+    CULSM_CUDA_CHECK(cudaMemsetAsync(first_bad_.get(), 0xff, sizeof *first, stream_));  // ~0: none found
+    if (g.total() > 0)
+      dispatch([&](auto p) {
+        inspect_kernel<<<g.total(), kReduceBlock, 0, stream_>>>(p, spring_blocks_dev_.get(), particle_blocks_dev_.get(),
+                                                                g, fixed_particles_.get(), anchor_dev_.get(),
+                                                                inspect_out_.get(), first_bad_.get());
+      });
+    CULSM_CUDA_CHECK(cudaGetLastError());
+    CULSM_CUDA_CHECK(cudaMemcpyAsync(first, first_bad_.get(), sizeof *first, cudaMemcpyDeviceToHost, stream_));
+    if (count > 0)
+      CULSM_CUDA_CHECK(cudaMemcpyAsync(host, inspect_out_.get(), count * sizeof(real), cudaMemcpyDeviceToHost, stream_));
+    CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
+    Inspection r;
+    r.first_unstable = *first == ~0ull ? -1 : static_cast<int64_t>(*first);
+    if (parts.empty()) return r;
+    const real* forces = host + 2 * ns + np;
+    const real* anchors = forces + 3 * nf;
+    std::vector<std::array<real, 3>> anchor(nt);
+    for (size_t t = 0; t < nt; ++t) anchor[t] = {anchors[3 * t], anchors[3 * t + 1], anchors[3 * t + 2]};
+    std::vector<std::array<real, 3>> reaction(model_.mass.size(), {0, 0, 0});
+    for (size_t k = 0; k < nf; ++k)  // particle order, as the CPU backend
+      for (int c = 0; c < model_.dim; ++c) reaction[model_.type[model_.fixed_particles[k]]][c] += forces[c * nf + k];
+    r.observations.resize(parts.size());
+    for (size_t k = 0; k < parts.size(); ++k) {
+      Observation& o = r.observations[k];
+      real broken = 0;
+      for (size_t b = spring_first_[k]; b < spring_first_[k + 1]; ++b) {  // block order
+        o.pe += host[b];
+        broken += host[ns + b];
+      }
+      for (size_t b = particle_first_[k]; b < particle_first_[k + 1]; ++b) o.ke += host[2 * ns + b];
+      o.broken = static_cast<int64_t>(broken);
+      o.intact = parts[k].m - o.broken;
+      slice_types(reaction, anchor, parts[k], o);
+    }
+    return r;
+  }
+
   // Reduction blocks of each part (counted from the part's start), uploaded when the parts change.
   void set_block_tables(const std::vector<Segment>& parts) {
     auto same = [](const Segment& a, const Segment& b) {
@@ -684,7 +776,6 @@ class CudaBackend final : public Backend {
     }
     spring_blocks_dev_.upload(spring_blocks_, stream_);
     particle_blocks_dev_.upload(particle_blocks_, stream_);
-    partial_.resize(std::max<size_t>(1, 2 * spring_blocks_.size() + particle_blocks_.size()));
   }
 
 
@@ -763,9 +854,11 @@ class CudaBackend final : public Backend {
     if constexpr (!Mixed && W > 0) {
       if (resident_) {
         int nsets = static_cast<int>(slots_.params.size());
-        void* args[] = {&p, &nsteps, &nsets};
+        StepFlags flags{phase_done_.get(), block_range_.get(), phase_epoch_};
+        void* args[] = {&p, &nsteps, &nsets, &flags};
         CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W>),
                                                      static_cast<int>(wanted), kPersistentBlock, args, 0, stream_));
+        phase_epoch_ += static_cast<unsigned>(nsteps);  // every block ends the batch at this count
         return;
       }
     }
@@ -854,15 +947,17 @@ class CudaBackend final : public Backend {
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
+  DeviceBuffer<int32_t> block_range_;  // resident batch: StepFlags::range
+  DeviceBuffer<unsigned> phase_done_;  // resident batch: StepFlags::done
+  unsigned phase_epoch_ = 0;
   DeviceBuffer<SlotParams> slot_params_;
   DeviceBuffer<int32_t> type_, fixed_mask_, si_, sj_, entry_, fixed_particles_;
-  DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, reaction_, stress_, partial_;
-  DeviceBuffer<unsigned long long> counter_;
-  PinnedArray<real> partial_host_, forces_host_;  // observe()'s copies
-  PinnedArray<std::array<real, 3>> anchor_host_;
-  PinnedArray<unsigned long long> first_host_;    // first_unstable()'s
+  DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, stress_;
+  DeviceBuffer<real> inspect_out_;               // inspect_kernel's out
+  DeviceBuffer<unsigned long long> first_bad_;   // inspect_kernel's first_bad
+  PinnedArray<real> inspect_host_;               // their copies
+  PinnedArray<unsigned long long> first_host_;
   DeviceBuffer<int64_t> anchor_dev_;
-  DeviceBuffer<real> anchor_out_;
   std::vector<Segment> table_parts_;
   std::vector<BlockRange> spring_blocks_, particle_blocks_;
   std::vector<size_t> spring_first_, particle_first_;  // per part: its first block (and one past the last part)
