@@ -36,9 +36,9 @@ cmake -S . -B build-gpu -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SO
 
 if [ "${TESTS:-1}" = 1 ]; then
   echo "== engine tests (GPU tests included)"
-  build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|mixed vs|tests ran"
+  timeout 300 build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|mixed vs|tests ran"
   echo "== malformed corpus on the CUDA build (auto backend = cuda)"
-  CULSM_BIN=build-gpu/bin/culsm python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee -a "$OUT/gtest.log"
+  CULSM_BIN=build-gpu/bin/culsm timeout 200 python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee -a "$OUT/gtest.log"
 fi
 
 [ "${1:-}" = --tests-only ] && exit 0
@@ -88,10 +88,10 @@ for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:
   for backend in ${VARIANTS:-two-pass fused persistent resident mixed paper cpu}; do
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
-      two-pass|fused|persistent|resident) out=$(build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1) ;;
-      mixed) out=$(build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1) ;;
-      base) out=$("$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1) ;;
-      base-*) out=$("$BASE/build-gpu/bin/culsm" --backend cuda --step "${backend#base-}" "$scenes/in.$n" 2>&1) ;;
+      two-pass|fused|persistent|resident) out=$(timeout 120 build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1) ;;
+      mixed) out=$(timeout 120 build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1) ;;
+      base) out=$(timeout 120 "$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1) ;;
+      base-*) out=$(timeout 120 "$BASE/build-gpu/bin/culsm" --backend cuda --step "${backend#base-}" "$scenes/in.$n" 2>&1) ;;
       paper) out=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1) ;;
       cpu) out=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1) ;;
       *) echo "unknown variant $backend"; exit 2 ;;
@@ -114,8 +114,8 @@ if [ "${CADENCE:-1}" = 1 ]; then
     rm -f "$scenes"/d.*
     start=$EPOCHREALTIME
     case $step in
-      base-*) "$BASE/build-gpu/bin/culsm" --backend cuda --step "${step#base-}" --quiet "$scenes/in.cadence" ;;
-      *) build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence" ;;
+      base-*) timeout 60 "$BASE/build-gpu/bin/culsm" --backend cuda --step "${step#base-}" --quiet "$scenes/in.cadence" ;;
+      *) timeout 60 build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence" ;;
     esac
     echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/end_to_end.txt"
   done
@@ -134,7 +134,7 @@ if [ "${CADENCE:-1}" = 1 ]; then
   for variant in nodump nooutput setup setup:cpu bonded bonded-setup bonded-setup:cpu; do
     backend=cuda && [ "${variant#*:}" = cpu ] && backend=cpu
     start=$EPOCHREALTIME
-    build-gpu/bin/culsm --backend $backend --quiet "$scenes/in.cadence-${variant%:*}"
+    timeout 60 build-gpu/bin/culsm --backend $backend --quiet "$scenes/in.cadence-${variant%:*}"
     echo "paper cadence wall ($backend auto, ${variant%:*}): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" \
       | tee -a "$OUT/end_to_end.txt"
   done
