@@ -112,6 +112,13 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
 // block holds back only its neighbours. Flags count on across launches from `epoch` (compared
 // as a signed difference, so wrapping is harmless) and are never reset. Release and acquire at
 // GPU scope, around a block barrier, as CUTLASS's inter-block semaphores do.
+// Build-time switch (-DCULSM_RESIDENT_P2P=0 in CMAKE_CUDA_FLAGS): 0 orders the resident batch's
+// steps by grid.sync() instead, as before the point-to-point flags, for timing one against the other.
+#ifndef CULSM_RESIDENT_P2P
+#define CULSM_RESIDENT_P2P 1
+#endif
+constexpr bool kResidentPointToPoint = CULSM_RESIDENT_P2P != 0;
+
 struct StepFlags {
   unsigned* done;        // per block: epoch + phases completed
   const int32_t* range;  // per block: [lo, hi] of the blocks it waits for
@@ -120,11 +127,16 @@ struct StepFlags {
 
 __device__ void publish_phase(const StepFlags& f, unsigned phase) {
   __syncthreads();  // every thread's writes of this phase are issued before the release
+  if constexpr (!kResidentPointToPoint) return;
   if (threadIdx.x == 0)
     asm volatile("st.release.gpu.global.u32 [%0], %1;" ::"l"(f.done + blockIdx.x), "r"(f.epoch + phase) : "memory");
 }
 
 __device__ void wait_for_phase(const StepFlags& f, unsigned phase) {
+  if constexpr (!kResidentPointToPoint) {
+    cooperative_groups::this_grid().sync();
+    return;
+  }
   const int lo = f.range[2 * blockIdx.x], hi = f.range[2 * blockIdx.x + 1];
   const unsigned target = f.epoch + phase;
   for (int b = lo + static_cast<int>(threadIdx.x); b <= hi; b += static_cast<int>(blockDim.x)) {
