@@ -112,10 +112,12 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
 // block holds back only its neighbours. Flags count on across launches from `epoch` (compared
 // as a signed difference, so wrapping is harmless) and are never reset. Release and acquire at
 // GPU scope, around a block barrier, as CUTLASS's inter-block semaphores do.
-// Build-time switch (-DCULSM_RESIDENT_P2P=0 in CMAKE_CUDA_FLAGS): 0 orders the resident batch's
-// steps by grid.sync() instead, as before the point-to-point flags, for timing one against the other.
+// Build-time switch (-DCULSM_RESIDENT_P2P=1 in CMAKE_CUDA_FLAGS) for the point-to-point flags.
+// Off by default until they have passed the GPU tests (written and compiled on a machine without
+// a GPU, eighth session; bench/RESULTS.md): 0 orders the resident batch's steps by grid.sync(),
+// the ordering those tests passed with.
 #ifndef CULSM_RESIDENT_P2P
-#define CULSM_RESIDENT_P2P 1
+#define CULSM_RESIDENT_P2P 0
 #endif
 constexpr bool kResidentPointToPoint = CULSM_RESIDENT_P2P != 0;
 
@@ -153,7 +155,7 @@ __device__ void wait_for_phase(const StepFlags& f, unsigned phase) {
 // registers for the whole batch and the parameter sets in shared memory, so a step reads only
 // the neighbours' positions and writes its own. After a barrier every other load of the strided
 // kernel goes back to L2, one dependent round trip after another; at 12k-47k particles those,
-// not bandwidth, are the step. Steps are ordered by StepFlags, not grid.sync(). Same arithmetic
+// not bandwidth, are the step. Steps are ordered by StepFlags (or grid.sync(), CULSM_RESIDENT_P2P). Same arithmetic
 // in the same order as fused_batch_body (finish_component, sum_slot_forces), so the same bits.
 template <int D, int W>
 __global__ void __launch_bounds__(kPersistentBlock)
@@ -553,7 +555,7 @@ class CudaBackend final : public Backend {
     } else {
       for (auto* b : {&word_, &first_slot_}) b->resize(0);
     }
-    if (resident_) {
+    if (resident_ && kResidentPointToPoint) {
       block_range_.upload(neighbour_block_ranges(slots_, model_.n, model_.adj.width, kPersistentBlock), stream_);
       phase_done_.upload(std::vector<unsigned>(static_cast<size_t>(persistent_blocks_for(model_.n)), 0u), stream_);
       phase_epoch_ = 0;
