@@ -101,6 +101,15 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
   fused_batch_body<D, W, Mixed>(p, nsteps, share, [&grid] { grid.sync(); });
 }
 
+// Build-time switch (-DCULSM_RESIDENT_P2P=1 in CMAKE_CUDA_FLAGS) for the point-to-point flags.
+// Off by default until they have passed the GPU tests (written and compiled on a machine without
+// a GPU, eighth session; bench/RESULTS.md): 0 orders the resident batch's steps by grid.sync(),
+// the ordering those tests passed with.
+#ifndef CULSM_RESIDENT_P2P
+#define CULSM_RESIDENT_P2P 0
+#endif
+constexpr bool kResidentPointToPoint = CULSM_RESIDENT_P2P != 0;
+
 // Point-to-point barrier of the resident batch. A fused step reads only its particles' neighbours'
 // positions and writes only its own, so between two steps a block need wait only for the blocks
 // in its neighbour range (neighbour_block_ranges, device_arrays.hpp): each block publishes the
@@ -112,15 +121,6 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
 // block holds back only its neighbours. Flags count on across launches from `epoch` (compared
 // as a signed difference, so wrapping is harmless) and are never reset. Release and acquire at
 // GPU scope, around a block barrier, as CUTLASS's inter-block semaphores do.
-// Build-time switch (-DCULSM_RESIDENT_P2P=1 in CMAKE_CUDA_FLAGS) for the point-to-point flags.
-// Off by default until they have passed the GPU tests (written and compiled on a machine without
-// a GPU, eighth session; bench/RESULTS.md): 0 orders the resident batch's steps by grid.sync(),
-// the ordering those tests passed with.
-#ifndef CULSM_RESIDENT_P2P
-#define CULSM_RESIDENT_P2P 0
-#endif
-constexpr bool kResidentPointToPoint = CULSM_RESIDENT_P2P != 0;
-
 struct StepFlags {
   unsigned* done;        // per block: epoch + phases completed
   const int32_t* range;  // per block: [lo, hi] of the blocks it waits for
@@ -155,8 +155,9 @@ __device__ void wait_for_phase(const StepFlags& f, unsigned phase) {
 // registers for the whole batch and the parameter sets in shared memory, so a step reads only
 // the neighbours' positions and writes its own. After a barrier every other load of the strided
 // kernel goes back to L2, one dependent round trip after another; at 12k-47k particles those,
-// not bandwidth, are the step. Steps are ordered by StepFlags (or grid.sync(), CULSM_RESIDENT_P2P). Same arithmetic
-// in the same order as fused_batch_body (finish_component, sum_slot_forces), so the same bits.
+// not bandwidth, are the step. Steps are ordered by StepFlags (grid.sync() unless
+// CULSM_RESIDENT_P2P). Same arithmetic in the same order as fused_batch_body (finish_component,
+// sum_slot_forces), so the same bits.
 template <int D, int W>
 __global__ void __launch_bounds__(kPersistentBlock)
     resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets, StepFlags flags) {
@@ -324,7 +325,7 @@ __device__ void tree_sum(real* a, real* b) {
 
 // out: pe partials (spring blocks), broken partials (spring blocks; counts as reals, exact below
 // 2^53), ke partials (particle blocks), reactions (3 x nfixed, component-major: summed on the host
-// in particle order, as the CPU backend does), anchors (3 per type; -1: none). first_bad: the
+// in particle order, as the CPU backend does), anchors (3 per type; 0 where none). first_bad: the
 // lowest particle failing finite_body (atomicMin: integers, so exact in any order).
 template <int D>
 __global__ void inspect_kernel(KernelData<D> p, const BlockRange* spring_blocks, const BlockRange* particle_blocks,
@@ -618,7 +619,9 @@ class CudaBackend final : public Backend {
 
   Segment whole() const override { return whole_segment(model_); }
 
-  std::vector<Observation> observe(const std::vector<Segment>& parts) override { return inspect_all(parts).observations; }
+  std::vector<Observation> observe(const std::vector<Segment>& parts) override {
+    return inspect_all(parts).observations;
+  }
 
   Inspection inspect(const std::vector<Segment>& parts) override {
     Inspection r = inspect_all(parts);
@@ -738,7 +741,8 @@ class CudaBackend final : public Backend {
     CULSM_CUDA_CHECK(cudaGetLastError());
     CULSM_CUDA_CHECK(cudaMemcpyAsync(first, first_bad_.get(), sizeof *first, cudaMemcpyDeviceToHost, stream_));
     if (count > 0)
-      CULSM_CUDA_CHECK(cudaMemcpyAsync(host, inspect_out_.get(), count * sizeof(real), cudaMemcpyDeviceToHost, stream_));
+      CULSM_CUDA_CHECK(
+          cudaMemcpyAsync(host, inspect_out_.get(), count * sizeof(real), cudaMemcpyDeviceToHost, stream_));
     CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
     Inspection r;
     r.first_unstable = *first == ~0ull ? -1 : static_cast<int64_t>(*first);
