@@ -106,7 +106,8 @@ class Backend {
   // What the time loop asks at every output event (app/group_run.cpp): the first unstable
   // particle and, only where there is none, the observations of `parts` (which may be empty).
   // The default asks first_unstable() and then observe(); the CUDA backend answers both with one
-  // launch, one copy and one synchronisation, which is most of a thermo row's cost on a GPU.
+  // launch, two copies and one synchronisation (it took 6, 4 and 2), which were most of a thermo
+  // row's cost on a GPU.
   struct Inspection {
     int64_t first_unstable = -1;
     std::vector<Observation> observations;  // one per part; empty when first_unstable >= 0
