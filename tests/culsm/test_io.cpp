@@ -123,6 +123,9 @@ TEST(CreateBonds, FindsExactlyTheLatticeNeighbours) {
     // A second pass adds nothing: existing pairs are skipped.
     create_bonds(sys, 1, 1, 1, 0.9, 1.1);
     EXPECT_EQ(sys.m(), static_cast<int64_t>(topology)) << nx;
+    // Also with the types the other way round, and under another spring type.
+    EXPECT_EQ(create_bonds(sys, 3, 1, 2, 0.9, 1.1), 0) << nx;
+    EXPECT_EQ(sys.m(), static_cast<int64_t>(topology)) << nx;
   }
 }
 

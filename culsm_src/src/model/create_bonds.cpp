@@ -54,11 +54,15 @@ int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, re
   }
   std::sort(by_cell.begin(), by_cell.end());
 
-  // Pairs already joined: only springs between two candidates can collide with a new one.
-  auto is_cand = [&](int32_t i) { return sys.type[i] == ti || sys.type[i] == tj; };
+  // Pairs already joined. A new spring joins one particle of type ti and one of type tj, so only
+  // an existing spring with that pair of types can join the same two particles: a script of one
+  // create_bonds per type pair (the usual one) builds no set at all.
+  auto types_match = [&](int32_t i, int32_t j) {
+    return (sys.type[i] == ti && sys.type[j] == tj) || (sys.type[i] == tj && sys.type[j] == ti);
+  };
   std::unordered_set<uint64_t> existing;
   for (int64_t s = 0; s < sys.m(); ++s)
-    if (is_cand(sys.si[s]) && is_cand(sys.sj[s])) existing.insert(pair_key(sys.si[s], sys.sj[s]));
+    if (types_match(sys.si[s], sys.sj[s])) existing.insert(pair_key(sys.si[s], sys.sj[s]));
 
   const real rmin2 = rmin * rmin, rmax2 = rmax * rmax;
   std::vector<std::pair<int32_t, int32_t>> found;
@@ -76,15 +80,14 @@ int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, re
         for (; it != by_cell.end() && it->first <= last; ++it) {
           const int32_t j = it->second;
           if (j <= i) continue;  // each unordered pair once
-          const bool types_match = (sys.type[i] == ti && sys.type[j] == tj) || (sys.type[i] == tj && sys.type[j] == ti);
-          if (!types_match) continue;
+          if (!types_match(i, j)) continue;
           real r2 = 0;
           for (int d = 0; d < dim; ++d) {
             const real dd = sys.x[d][j] - sys.x[d][i];
             r2 += dd * dd;
           }
           if (r2 < rmin2 || r2 > rmax2) continue;
-          if (existing.count(pair_key(i, j))) continue;
+          if (!existing.empty() && existing.count(pair_key(i, j))) continue;
           found.emplace_back(i, j);
         }
       }
