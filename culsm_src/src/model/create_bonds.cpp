@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <unordered_set>
 
 #include <stdexcept>
@@ -14,6 +15,45 @@ uint64_t pair_key(int32_t a, int32_t b) {
   return (lo << 32) | hi;
 }
 
+// The candidates sorted by cell (each cell's in index order) and a way to find a run of cells.
+// Dense (a start offset per cell, a counting sort) where the cells are not many more than the
+// candidates; sparse (binary search over the sorted cell indices) where they are: two clamp columns
+// at opposite ends of a specimen span a box of mostly empty cells, which a dense list would have
+// to allocate.
+class CellList {
+ public:
+  CellList(const std::vector<int64_t>& cell_of, const std::vector<int32_t>& particle, int64_t cells)
+      : dense_(cells <= 4 * static_cast<int64_t>(cell_of.size()) + 64), sorted_(cell_of.size()) {
+    if (dense_) {
+      start_.assign(static_cast<size_t>(cells) + 1, 0);
+      for (const int64_t c : cell_of) ++start_[static_cast<size_t>(c) + 1];
+      for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+      std::vector<int64_t> next(start_.begin(), start_.end() - 1);
+      for (size_t k = 0; k < cell_of.size(); ++k) sorted_[static_cast<size_t>(next[cell_of[k]]++)] = particle[k];
+      return;
+    }
+    std::vector<std::pair<int64_t, int32_t>> by_cell(cell_of.size());
+    for (size_t k = 0; k < cell_of.size(); ++k) by_cell[k] = {cell_of[k], particle[k]};
+    std::sort(by_cell.begin(), by_cell.end());
+    key_.resize(by_cell.size());
+    for (size_t k = 0; k < by_cell.size(); ++k) std::tie(key_[k], sorted_[k]) = by_cell[k];
+  }
+
+  // The particles of cells first..last.
+  std::pair<const int32_t*, const int32_t*> range(int64_t first, int64_t last) const {
+    if (dense_) return {sorted_.data() + start_[first], sorted_.data() + start_[last + 1]};
+    const auto lo = std::lower_bound(key_.begin(), key_.end(), first);
+    const auto hi = std::upper_bound(lo, key_.end(), last);
+    return {sorted_.data() + (lo - key_.begin()), sorted_.data() + (hi - key_.begin())};
+  }
+
+ private:
+  bool dense_;
+  std::vector<int32_t> sorted_;
+  std::vector<int64_t> start_;  // dense: cell c's particles are sorted_[start_[c], start_[c + 1])
+  std::vector<int64_t> key_;    // sparse: the cell of each of sorted_
+};
+
 }  // namespace
 
 int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, real rmax) {
@@ -24,9 +64,7 @@ int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, re
   if (cand.empty()) return 0;
 
   // Cell list over the candidates' bounding box, cell edge rmax, so partners are in the 3^dim
-  // surrounding cells. The cells are kept sparse (candidates sorted by cell index, each cell's
-  // range found by binary search): two clamp columns at opposite ends of a specimen span a box
-  // of mostly empty cells, which a dense grid would have to allocate.
+  // surrounding cells.
   std::array<real, 3> lo{0, 0, 0}, hi{0, 0, 0};
   std::array<int64_t, 3> nc{1, 1, 1};
   double total_cells = 1;
@@ -46,13 +84,13 @@ int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, re
     return std::min<int64_t>(nc[d] - 1, static_cast<int64_t>((sys.x[d][i] - lo[d]) / rmax));
   };
   auto cell_index = [&](const std::array<int64_t, 3>& c) { return (c[2] * nc[1] + c[1]) * nc[0] + c[0]; };
-  std::vector<std::pair<int64_t, int32_t>> by_cell(cand.size());  // (cell, particle), sorted
+  std::vector<int64_t> cell_of(cand.size());
   for (size_t c = 0; c < cand.size(); ++c) {
     std::array<int64_t, 3> cc{0, 0, 0};
     for (int d = 0; d < dim; ++d) cc[d] = cell_coord(cand[c], d);
-    by_cell[c] = {cell_index(cc), cand[c]};
+    cell_of[c] = cell_index(cc);
   }
-  std::sort(by_cell.begin(), by_cell.end());
+  const CellList cells(cell_of, cand, static_cast<int64_t>(total_cells));
 
   // Pairs already joined. A new spring joins one particle of type ti and one of type tj, so only
   // an existing spring with that pair of types can join the same two particles: a script of one
@@ -76,9 +114,9 @@ int64_t create_bonds(System& sys, int ti, int tj, int spring_type, real rmin, re
         if (cy < 0 || cy >= nc[1] || cz < 0 || cz >= nc[2]) continue;
         const int64_t first = cell_index({std::max<int64_t>(0, ci[0] - 1), cy, cz});
         const int64_t last = cell_index({std::min<int64_t>(nc[0] - 1, ci[0] + 1), cy, cz});
-        auto it = std::lower_bound(by_cell.begin(), by_cell.end(), std::pair<int64_t, int32_t>{first, INT32_MIN});
-        for (; it != by_cell.end() && it->first <= last; ++it) {
-          const int32_t j = it->second;
+        const auto [begin, end] = cells.range(first, last);
+        for (const int32_t* it = begin; it != end; ++it) {
+          const int32_t j = *it;
           if (j <= i) continue;  // each unordered pair once
           if (!types_match(i, j)) continue;
           real r2 = 0;
