@@ -53,6 +53,10 @@ for rep in 1 2; do
     timeout 30 /tmp/v_$v/bin/culsm --backend cuda --quiet $sc/in.$f; rc=$?
     echo "$v auto $f: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s rc $rc, $(ls $sc/d.* 2>/dev/null | wc -l) dumps"
   done; done
+  for v in base main; do
+    start=$EPOCHREALTIME; timeout 30 /tmp/v_$v/bin/culsm --backend cpu --quiet $sc/in.setup; rc=$?
+    echo "$v cpu setup: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s rc $rc"
+  done
 done
 /tmp/v_main/bin/culsm_cuda_startup
 } > "$OUT/timings.txt" 2>&1
