@@ -129,6 +129,22 @@ TEST(CreateBonds, FindsExactlyTheLatticeNeighbours) {
   }
 }
 
+TEST(CreateBonds, SparseCellListFindsThePairsAtBothEndsOfALongBar) {
+  // Both clamps of one type: its candidates span a 2000-spacing box of mostly empty cells, so the
+  // cells are looked up by binary search; the springs found are the lattice's within each clamp.
+  const std::string dir = test::scratch_dir("io_create_bonds_sparse");
+  auto lat = test::triangular_lattice(2000, 4, 1, 2);
+  for (int& t : lat.type)
+    if (t == 3) t = 2;
+  int64_t expected = 0;
+  for (const auto& [a, b] : lat.springs) expected += lat.type[a] == 2 && lat.type[b] == 2;
+  lat.springs.clear();
+  test::write_lattice(lat, dir + "/lat.data", 3, 1);
+  System sys = read_data_file(dir + "/lat.data");
+  EXPECT_EQ(create_bonds(sys, 2, 2, 1, 0.9, 1.1), expected);
+  EXPECT_GT(expected, 0);
+}
+
 TEST(Dump, LammpsTextFormatSortedById) {
   const std::string dir = test::scratch_dir("io_dump");
   test::write_lattice(test::triangular_lattice(4, 3, 1, 1), dir + "/lat.data");
