@@ -3,13 +3,19 @@
 # suite including the GPU tests, the malformed-input corpus on the CUDA build, and a throughput
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
-#   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent resident" CADENCE=0 ENSEMBLE=0 narrow it.
-#   FIG7=DIR times the Fig. 7 composites (bench/fig7_scenes.py writes DIR; carry it along).
-#   TESTS=0 skips the tests (a benchmark-only call). $OUT holds at most 8 files (the device tool's limit).
-#   MIXED_ERROR="47000:20000" sizes:steps of the mixed-precision error check.
-#   BASE=DIR also builds the source tree DIR (e.g. an earlier commit's `git archive`) and adds the
-#   variants `base` (its fused step) and `base-STEP` (its --step STEP, e.g. base-resident), in
-#   VARIANTS and CADENCE_STEPS, so a change is timed against its baseline in the same call.
+#   $OUT holds at most 8 files (the device tool's limit). Settings narrow the call (an empty list skips its part):
+#   TESTS=0 skips the tests (a benchmark-only call); TESTS=gpu runs only the GPU tests (GPU_TESTS, a gtest filter).
+#   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent resident" the throughput sweep.
+#   CADENCE=0 skips the paper cadence; CADENCE_STEPS its step variants, CADENCE_SPLIT its split runs
+#   (nodump nooutput setup setup:cpu bonded bonded-setup bonded-setup:cpu); REPEATS=N runs them all N times.
+#   ENSEMBLE=0 skips the ensemble; PROFILE=0 skips Nsight Compute; MIXED_ERROR="47000:20000" the
+#   sizes:steps of the mixed-precision error check; FIG7=DIR times the Fig. 7 composites
+#   (bench/fig7_scenes.py writes DIR; carry it along).
+#   Other builds, timed against this tree's in the same call; each NAME adds the variants `NAME`
+#   (its fused step) and `NAME-STEP` (its --step STEP, e.g. base-resident) to VARIANTS and CADENCE_STEPS:
+#   BASE=DIR builds the source tree DIR (e.g. an earlier commit's `git archive`) as NAME `base`;
+#   FLAGS_NAME="..." builds this tree with those CUDA flags (e.g. FLAGS_p2p=-DCULSM_RESIDENT_P2P=1)
+#   and runs its GPU tests after this build's.
 set -uo pipefail
 OUT=${OUT:-/tmp/gpu-check}
 mkdir -p "$OUT"
@@ -21,33 +27,68 @@ cd "$root"
   git rev-parse --short=12 HEAD 2>/dev/null || true
 } | tee "$OUT/machine.txt"
 
-# The baseline builds in the background while the tests run (its binary is needed from the sweep on).
+gtest_src=/usr/src/googletest
+[ -f .gtest/CMakeLists.txt ] && gtest_src=$PWD/.gtest
+
+# The other builds run in the background while this one builds and is tested.
+declare -A bin=() build_pid=() built=()  # NAME -> its culsm, its build's process, whether it is done
 if [ -n "${BASE:-}" ]; then
   { cmake -S "$BASE" -B "$BASE/build-gpu" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DBUILD_TESTING=OFF \
       && cmake --build "$BASE/build-gpu" -j"$(nproc)" --target culsm; } >/tmp/gpu-check-build-base.log 2>&1 &
-  base_build=$!
+  build_pid[base]=$! bin[base]=$BASE/build-gpu/bin/culsm
 fi
-
-gtest_src=/usr/src/googletest
-[ -f .gtest/CMakeLists.txt ] && gtest_src=$PWD/.gtest
+for var in $(compgen -v FLAGS_); do
+  name=${var#FLAGS_}
+  { cmake -S . -B "build-gpu-$name" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
+      -DCMAKE_CUDA_FLAGS="${!var}" && cmake --build "build-gpu-$name" -j"$(nproc)"; } >"/tmp/gpu-check-build-$name.log" 2>&1 &
+  build_pid[$name]=$! bin[$name]=build-gpu-$name/bin/culsm
+done
+wait_build() {  # once per build: a second wait on the same process would fail
+  [ -n "${built[$1]:-}" ] && return
+  wait "${build_pid[$1]}" || { echo "the $1 build failed:"; tail -40 "/tmp/gpu-check-build-$1.log"; exit 1; }
+  built[$1]=1
+}
+# A variant names a step of this build ("resident") or of another ("p2p-resident"; "base" is its
+# fused step); prints the binary and the --step.
+resolve() {
+  local name=${1%%-*} step=fused
+  [ "$name" != "$1" ] && step=${1#*-}
+  if [ -n "${bin[$name]:-}" ]; then echo "${bin[$name]} $step"; else echo "build-gpu/bin/culsm $1"; fi
+}
 cmake -S . -B build-gpu -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
   >/tmp/gpu-check-build.log 2>&1 && cmake --build build-gpu -j"$(nproc)" >>/tmp/gpu-check-build.log 2>&1 \
   || { tail -40 /tmp/gpu-check-build.log; exit 1; }
 
-if [ "${TESTS:-1}" = 1 ]; then
-  echo "== engine tests (GPU tests included)"
-  timeout 300 build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|mixed vs|tests ran"
-  echo "== malformed corpus on the CUDA build (auto backend = cuda)"
-  CULSM_BIN=build-gpu/bin/culsm timeout 200 python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee -a "$OUT/gtest.log"
+gpu_tests=${GPU_TESTS:-*Gpu*:Ensemble*:Stability*:Mixed*}
+if [ "${TESTS:-1}" != 0 ]; then
+  if [ "${TESTS:-1}" = gpu ]; then
+    echo "== GPU tests"
+    timeout 300 build-gpu/tests/culsm/culsm_tests --gtest_filter="$gpu_tests" 2>&1 | tee "$OUT/gtest.log" \
+      | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|mixed vs|tests ran"
+  else
+    echo "== engine tests (GPU tests included)"
+    timeout 300 build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|mixed vs|tests ran"
+    echo "== malformed corpus on the CUDA build (auto backend = cuda)"
+    CULSM_BIN=build-gpu/bin/culsm timeout 200 python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee -a "$OUT/gtest.log"
+  fi
+  for name in "${!build_pid[@]}"; do
+    [ "$name" = base ] && continue
+    wait_build "$name"
+    var=FLAGS_$name
+    echo "== GPU tests of the $name build ($var=${!var})" | tee -a "$OUT/gtest.log"
+    timeout 300 "build-gpu-$name/tests/culsm/culsm_tests" --gtest_filter="$gpu_tests" 2>&1 \
+      | tee -a "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |tests ran"
+  done
 fi
 
 [ "${1:-}" = --tests-only ] && exit 0
-if [ -n "${BASE:-}" ]; then
-  wait "$base_build" || { tail -40 /tmp/gpu-check-build-base.log; exit 1; }
-fi
+for name in "${!build_pid[@]}"; do wait_build "$name"; done
 
-echo "== device-to-device copy bandwidth (bytes read + written)"
-python3 - <<'PY' 2>&1 | tee "$OUT/throughput.txt"
+# The copy is the throughput table's yardstick, so it runs only with the table.
+SIZES=${SIZES-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:500}
+if [ -n "$SIZES" ]; then
+  echo "== device-to-device copy bandwidth (bytes read + written)"
+  python3 - <<'PY' 2>&1 | tee "$OUT/throughput.txt"
 import torch
 n = 1 << 28  # 2 GiB of float64
 a = torch.empty(n, dtype=torch.float64, device="cuda").uniform_()
@@ -61,6 +102,7 @@ for _ in range(10):
 times.sort()
 print(f"d2d copy: {2 * 8 * n / times[len(times) // 2] / 1e12:.3f} TB/s (median of 10, 2 GiB)")
 PY
+fi
 
 # The specimen of about N particles (bench/throughput_lattice.py), bonded once; every run then
 # starts from its checkpoint ($scenes/in.N.setup reads it): 16M particles take ~30 s to bond.
@@ -75,32 +117,30 @@ prepare() {
 # the observations at its ends, fetching the state back: ~0.1 s at 4M particles), which a short
 # run at 4M particles can spend as long on as on its steps. So every specimen runs S steps and
 # then 2S, and the steady rate is the difference: n S / (t_2S - t_S); the 2S run's rate is shown too.
-echo "== throughput: particle-steps/s (notched three-phase lattice, bench/throughput_lattice.py; pulled clamp; no output)"
+[ -n "$SIZES" ] && echo "== throughput: particle-steps/s (notched three-phase lattice, bench/throughput_lattice.py; pulled clamp; no output)"
 scenes=/tmp/culsm-scenes
 mkdir -p "$scenes"
-for spec in ${SIZES:-12000:20000 47000:20000 1000000:2000 4000000:1000 16000000:500}; do
+for spec in $SIZES; do
   n=${spec%%:*}
   steps=${spec##*:}
   prepare "$n"
   data=$scenes/lat$n.data
   { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\nrun 0.1 %d\n" "$steps" "$((2 * steps))"; } >"$scenes/in.$n"
   { cat "$scenes/in.$n.setup"; printf "run 0.1 10\nrun 0.1 %d\nrun 0.1 %d\n" "$((steps / 10))" "$((steps / 5))"; } >"$scenes/in.$n.cpu"
-  for backend in ${VARIANTS:-two-pass fused persistent resident mixed paper cpu}; do
+  for backend in ${VARIANTS-two-pass fused persistent resident mixed paper cpu}; do
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
-      two-pass|fused|persistent|resident) out=$(timeout 120 build-gpu/bin/culsm --backend cuda --step "$backend" "$scenes/in.$n" 2>&1) ;;
       mixed) out=$(timeout 120 build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1) ;;
-      base) out=$(timeout 120 "$BASE/build-gpu/bin/culsm" --backend cuda --step fused "$scenes/in.$n" 2>&1) ;;
-      base-*) out=$(timeout 120 "$BASE/build-gpu/bin/culsm" --backend cuda --step "${backend#base-}" "$scenes/in.$n" 2>&1) ;;
       paper) out=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1) ;;
       cpu) out=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1) ;;
-      *) echo "unknown variant $backend"; exit 2 ;;
+      *) read -r exe step <<<"$(resolve "$backend")"
+         out=$(timeout 120 "$exe" --backend cuda --step "$step" "$scenes/in.$n" 2>&1) ;;
     esac
     line=$(grep -E "Loop time|error" <<<"$out" | tail -1)
     # Steady rate from the last two runs (S, 2S steps); the paper scheme runs once and is shown as is.
     steady=$(sed -n 's/^Loop time of \([0-9.e+-]*\) s.* for \([0-9]*\) steps with \([0-9]*\) particles.*/\1 \2 \3/p' <<<"$out" | tail -2 \
       | awk 'NR == 1 {t = $1; s = $2} NR == 2 && $1 > t {printf "steady %.4g particle-steps/s (%.3g us/step)", $3 * ($2 - s) / ($1 - t), ($1 - t) / ($2 - s) * 1e6}')
-    printf "%-9s %-10s %s | %s\n" "$n" "$backend" "${steady:-steady n/a}" "$line" | tee -a "$OUT/throughput.txt"
+    printf "%-9s %-14s %s | %s\n" "$n" "$backend" "${steady:-steady n/a}" "$line" | tee -a "$OUT/throughput.txt"
   done
 done
 
@@ -110,15 +150,6 @@ if [ "${CADENCE:-1}" = 1 ]; then
   data=$scenes/lat47000.data
   { cat "$data.setup"; printf "thermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
     "$scenes" "$scenes"; } >"$scenes/in.cadence"
-  for step in ${CADENCE_STEPS:-two-pass fused persistent resident}; do
-    rm -f "$scenes"/d.*
-    start=$EPOCHREALTIME
-    case $step in
-      base-*) timeout 60 "$BASE/build-gpu/bin/culsm" --backend cuda --step "${step#base-}" --quiet "$scenes/in.cadence" ;;
-      *) timeout 60 build-gpu/bin/culsm --backend cuda --step "$step" --quiet "$scenes/in.cadence" ;;
-    esac
-    echo "paper cadence wall ($step): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" | tee -a "$OUT/end_to_end.txt"
-  done
   # Where the wall time goes: the same script without its dumps, without any output, and with no
   # steps at all (process start, CUDA context, reading and bonding the specimen, the stability
   # check), on the CUDA and the CPU backend; and the paper's own input path, a data file that
@@ -131,12 +162,22 @@ if [ "${CADENCE:-1}" = 1 ]; then
   sed -e "s|^read_data .*|read_data $scenes/bonded47000.data|" -e "/^create_bonds/d" "$scenes/in.cadence" >"$scenes/in.cadence-bonded"
   sed -e "s|^read_data .*|read_data $scenes/bonded47000.data|" -e "/^create_bonds/d" "$scenes/in.cadence-setup" \
     >"$scenes/in.cadence-bonded-setup"
-  for variant in nodump nooutput setup setup:cpu bonded bonded-setup bonded-setup:cpu; do
-    backend=cuda && [ "${variant#*:}" = cpu ] && backend=cpu
-    start=$EPOCHREALTIME
-    timeout 60 build-gpu/bin/culsm --backend $backend --quiet "$scenes/in.cadence-${variant%:*}"
-    echo "paper cadence wall ($backend auto, ${variant%:*}): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" \
-      | tee -a "$OUT/end_to_end.txt"
+  for rep in $(seq "${REPEATS:-1}"); do
+    for variant in ${CADENCE_STEPS-two-pass fused persistent resident}; do
+      read -r exe step <<<"$(resolve "$variant")"
+      rm -f "$scenes"/d.*
+      start=$EPOCHREALTIME
+      timeout 60 "$exe" --backend cuda --step "$step" --quiet "$scenes/in.cadence"
+      echo "paper cadence wall ($variant): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" \
+        | tee -a "$OUT/end_to_end.txt"
+    done
+    for variant in ${CADENCE_SPLIT-nodump nooutput setup setup:cpu bonded bonded-setup bonded-setup:cpu}; do
+      backend=cuda && [ "${variant#*:}" = cpu ] && backend=cpu
+      start=$EPOCHREALTIME
+      timeout 60 build-gpu/bin/culsm --backend $backend --quiet "$scenes/in.cadence-${variant%:*}"
+      echo "paper cadence wall ($backend auto, ${variant%:*}): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" \
+        | tee -a "$OUT/end_to_end.txt"
+    done
   done
   # The CUDA runtime's own fixed costs on this machine (bench/gpu/cuda_startup.cu), and the whole
   # process's wall around them.
@@ -173,8 +214,9 @@ fi
 
 # Mixed precision's error where it is timed: energies against float64 on the same specimen before
 # it breaks (thermo every 500 steps, so every batch re-references), the issue's bound 1e-6.
-echo "== mixed precision against float64: max relative pe, ke over the run (pre-fracture)"
-for spec in ${MIXED_ERROR:-47000:20000 4000000:5000}; do
+MIXED_ERROR=${MIXED_ERROR-47000:20000 4000000:5000}
+[ -n "$MIXED_ERROR" ] && echo "== mixed precision against float64: max relative pe, ke over the run (pre-fracture)"
+for spec in $MIXED_ERROR; do
   n=${spec%%:*}
   steps=${spec##*:}
   [ -f "$scenes/in.$n.setup" ] || continue
