@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The device call the eighth session planned (no machine started in its, the ninth's or the tenth's
-# first tries), as settings of bench/gpu_check.sh, in three lengths, most important work first:
+# The device call the eighth session planned (no machine started for it in the eighth, ninth or
+# tenth session: 57 requests), as settings of bench/gpu_check.sh, in three lengths, most important
+# work first:
 #   LEVEL=full (about 6 min on an H100): the whole test suite and the corpus on this tree's default
 #     build (grid.sync resident steps, the one-launch Backend::inspect), the GPU tests of the builds
 #     with -DCULSM_RESIDENT_P2P=1 (point-to-point resident steps) and -DCULSM_FUSED_MIN_BLOCKS=4;
