@@ -3,7 +3,8 @@
 # suite including the GPU tests, the malformed-input corpus on the CUDA build, and a throughput
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
-#   $OUT holds at most 8 files (the device tool's limit). Settings narrow the call (an empty list skips its part):
+#   $OUT holds at most 8 files (the device tool's limit); build logs and specimens go under TMPDIR (/tmp).
+#   Settings narrow the call (an empty list skips its part):
 #   TESTS=0 skips the tests (a benchmark-only call); TESTS=gpu runs only the GPU tests (GPU_TESTS, a gtest filter).
 #   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent resident" the throughput sweep.
 #   CADENCE=0 skips the paper cadence; CADENCE_STEPS its step variants, CADENCE_SPLIT its split runs
@@ -18,6 +19,7 @@
 #   and runs its GPU tests after this build's.
 set -uo pipefail
 OUT=${OUT:-/tmp/gpu-check}
+tmp=${TMPDIR:-/tmp}
 mkdir -p "$OUT"
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -34,18 +36,18 @@ gtest_src=/usr/src/googletest
 declare -A bin=() build_pid=() built=()  # NAME -> its culsm, its build's process, whether it is done
 if [ -n "${BASE:-}" ]; then
   { cmake -S "$BASE" -B "$BASE/build-gpu" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DBUILD_TESTING=OFF \
-      && cmake --build "$BASE/build-gpu" -j"$(nproc)" --target culsm; } >/tmp/gpu-check-build-base.log 2>&1 &
+      && cmake --build "$BASE/build-gpu" -j"$(nproc)" --target culsm; } >"$tmp/gpu-check-build-base.log" 2>&1 &
   build_pid[base]=$! bin[base]=$BASE/build-gpu/bin/culsm
 fi
 for var in $(compgen -v FLAGS_); do
   name=${var#FLAGS_}
   { cmake -S . -B "build-gpu-$name" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
-      -DCMAKE_CUDA_FLAGS="${!var}" && cmake --build "build-gpu-$name" -j"$(nproc)"; } >"/tmp/gpu-check-build-$name.log" 2>&1 &
+      -DCMAKE_CUDA_FLAGS="${!var}" && cmake --build "build-gpu-$name" -j"$(nproc)"; } >"$tmp/gpu-check-build-$name.log" 2>&1 &
   build_pid[$name]=$! bin[$name]=build-gpu-$name/bin/culsm
 done
 wait_build() {  # once per build: a second wait on the same process would fail
   [ -n "${built[$1]:-}" ] && return
-  wait "${build_pid[$1]}" || { echo "the $1 build failed:"; tail -40 "/tmp/gpu-check-build-$1.log"; exit 1; }
+  wait "${build_pid[$1]}" || { echo "the $1 build failed:"; tail -40 "$tmp/gpu-check-build-$1.log"; exit 1; }
   built[$1]=1
 }
 # A variant names a step of this build ("resident") or of another ("p2p-resident"; "base" is its
@@ -56,8 +58,8 @@ resolve() {
   if [ -n "${bin[$name]:-}" ]; then echo "${bin[$name]} $step"; else echo "build-gpu/bin/culsm $1"; fi
 }
 cmake -S . -B build-gpu -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
-  >/tmp/gpu-check-build.log 2>&1 && cmake --build build-gpu -j"$(nproc)" >>/tmp/gpu-check-build.log 2>&1 \
-  || { tail -40 /tmp/gpu-check-build.log; exit 1; }
+  >"$tmp/gpu-check-build.log" 2>&1 && cmake --build build-gpu -j"$(nproc)" >>"$tmp/gpu-check-build.log" 2>&1 \
+  || { tail -40 "$tmp/gpu-check-build.log"; exit 1; }
 
 gpu_tests=${GPU_TESTS:-*Gpu*:Ensemble*:Stability*:Mixed*}
 if [ "${TESTS:-1}" != 0 ]; then
@@ -118,7 +120,7 @@ prepare() {
 # run at 4M particles can spend as long on as on its steps. So every specimen runs S steps and
 # then 2S, and the steady rate is the difference: n S / (t_2S - t_S); the 2S run's rate is shown too.
 [ -n "$SIZES" ] && echo "== throughput: particle-steps/s (notched three-phase lattice, bench/throughput_lattice.py; pulled clamp; no output)"
-scenes=/tmp/culsm-scenes
+scenes=$tmp/culsm-scenes
 mkdir -p "$scenes"
 for spec in $SIZES; do
   n=${spec%%:*}
@@ -269,24 +271,24 @@ if [ -n "${FIG7:-}" ]; then
   for dir in "$FIG7"/*/; do
     name=$(basename "$dir")
     read -r natoms nbonds steps dirs <"$dir/meta"
-    for variant in culsm-cuda culsm-cpu-t1; do : >"/tmp/f7.$variant"; done
+    for variant in culsm-cuda culsm-cpu-t1; do : >"$tmp/f7.$variant"; done
     for r in 1 2 3; do
       for variant in culsm-cuda culsm-cpu-t1; do
-        run=/tmp/f7run && rm -rf "$run" && cp -r "$dir" "$run" && (cd "$run" && mkdir -p $dirs)
+        run=$tmp/f7run && rm -rf "$run" && cp -r "$dir" "$run" && (cd "$run" && mkdir -p $dirs)
         args="--backend cuda" && [ "$variant" = culsm-cpu-t1 ] && args="--backend cpu --threads 1"
         start=$EPOCHREALTIME
         loop=$(cd "$run" && "$root/build-gpu/bin/culsm" $args in.culsm | sed -n 's/^Loop time of \([0-9.e+-]*\) s.*/\1/p' | tail -1)
-        echo "$(awk "BEGIN{print $EPOCHREALTIME - $start}") $loop" >>"/tmp/f7.$variant"
+        echo "$(awk "BEGIN{print $EPOCHREALTIME - $start}") $loop" >>"$tmp/f7.$variant"
       done
     done
     for variant in culsm-cuda culsm-cpu-t1; do
       device=$gpu && [ "$variant" = culsm-cpu-t1 ] && device=$cpu
-      if awk 'NF < 2 {bad = 1} END {exit !bad}' "/tmp/f7.$variant"; then
+      if awk 'NF < 2 {bad = 1} END {exit !bad}' "$tmp/f7.$variant"; then
         echo "$name $variant: a run failed (no Loop time line); no row"
         continue
       fi
-      wall=$(cut -d' ' -f1 "/tmp/f7.$variant" | median)
-      loop=$(cut -d' ' -f2 "/tmp/f7.$variant" | median)
+      wall=$(cut -d' ' -f1 "$tmp/f7.$variant" | median)
+      loop=$(cut -d' ' -f2 "$tmp/f7.$variant" | median)
       echo "$name,$natoms,$nbonds,$steps,$variant,$wall,$loop,3,$device,$(hostname),$version,$(date +%F),recorded" \
         | tee -a "$OUT/fig7_gpu.csv"
     done
