@@ -11,7 +11,7 @@ import imagemech
 import img2particle
 
 REPO = Path(__file__).resolve().parents[1]
-FOLDERS_RUNNING_THE_ENGINE = {"culsm", "faults", "imagemech", "img2particle", "pipeline", "slurm", "studies"}
+FOLDERS_RUNNING_THE_ENGINE = {"bench", "culsm", "faults", "imagemech", "img2particle", "pipeline", "slurm", "studies"}
 
 
 def test_the_packages_are_not_shadowed_by_the_test_folders() -> None:
