@@ -32,23 +32,25 @@ cd "$root"
 gtest_src=/usr/src/googletest
 [ -f .gtest/CMakeLists.txt ] && gtest_src=$PWD/.gtest
 
+cuda_build=(-DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90)  # every build's: CUDA for the H100/H200
+
 # The other builds run in the background while this one builds and is tested.
-declare -A bin=() build_pid=() built=()  # NAME -> its culsm, its build's process, whether it is done
+declare -A bin=() build_pid=()  # NAME -> its culsm, its build's process until it is waited for
 if [ -n "${BASE:-}" ]; then
-  { cmake -S "$BASE" -B "$BASE/build-gpu" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DBUILD_TESTING=OFF \
+  { cmake -S "$BASE" -B "$BASE/build-gpu" "${cuda_build[@]}" -DBUILD_TESTING=OFF \
       && cmake --build "$BASE/build-gpu" -j"$(nproc)" --target culsm; } >"$tmp/gpu-check-build-base.log" 2>&1 &
   build_pid[base]=$! bin[base]=$BASE/build-gpu/bin/culsm
 fi
 for var in $(compgen -v FLAGS_); do
   name=${var#FLAGS_}
-  { cmake -S . -B "build-gpu-$name" -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
-      -DCMAKE_CUDA_FLAGS="${!var}" && cmake --build "build-gpu-$name" -j"$(nproc)"; } >"$tmp/gpu-check-build-$name.log" 2>&1 &
+  { cmake -S . -B "build-gpu-$name" "${cuda_build[@]}" -DGTEST_SOURCE_DIR="$gtest_src" -DCMAKE_CUDA_FLAGS="${!var}" \
+      && cmake --build "build-gpu-$name" -j"$(nproc)"; } >"$tmp/gpu-check-build-$name.log" 2>&1 &
   build_pid[$name]=$! bin[$name]=build-gpu-$name/bin/culsm
 done
-wait_build() {  # once per build: a second wait on the same process would fail
-  [ -n "${built[$1]:-}" ] && return
+wait_build() {  # a process is waited for once: its entry goes when it has been
+  [ -n "${build_pid[$1]:-}" ] || return 0
   wait "${build_pid[$1]}" || { echo "the $1 build failed:"; tail -40 "$tmp/gpu-check-build-$1.log"; exit 1; }
-  built[$1]=1
+  unset "build_pid[$1]"
 }
 # A variant names a step of this build ("resident") or of another ("p2p-resident"; "base" is its
 # fused step); prints the binary and the --step.
@@ -57,29 +59,33 @@ resolve() {
   [ "$name" != "$1" ] && step=${1#*-}
   if [ -n "${bin[$name]:-}" ]; then echo "${bin[$name]} $step"; else echo "build-gpu/bin/culsm $1"; fi
 }
-cmake -S . -B build-gpu -DCULSM_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 -DGTEST_SOURCE_DIR="$gtest_src" \
+cmake -S . -B build-gpu "${cuda_build[@]}" -DGTEST_SOURCE_DIR="$gtest_src" \
   >"$tmp/gpu-check-build.log" 2>&1 && cmake --build build-gpu -j"$(nproc)" >>"$tmp/gpu-check-build.log" 2>&1 \
   || { tail -40 "$tmp/gpu-check-build.log"; exit 1; }
 
-gpu_tests=${GPU_TESTS:-*Gpu*:Ensemble*:Stability*:Mixed*}
+# A build's engine tests (ARGS: a gtest filter, or none for all) into gtest.log; their summary here.
+engine_tests() {
+  local dir=$1; shift
+  timeout 300 "$dir/tests/culsm/culsm_tests" "$@" 2>&1 | tee -a "$OUT/gtest.log" \
+    | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|mixed vs|tests ran"
+}
+gpu_tests=--gtest_filter=${GPU_TESTS:-*Gpu*:Ensemble*:Stability*:Mixed*}
 if [ "${TESTS:-1}" != 0 ]; then
+  : >"$OUT/gtest.log"
   if [ "${TESTS:-1}" = gpu ]; then
     echo "== GPU tests"
-    timeout 300 build-gpu/tests/culsm/culsm_tests --gtest_filter="$gpu_tests" 2>&1 | tee "$OUT/gtest.log" \
-      | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|mixed vs|tests ran"
+    engine_tests build-gpu "$gpu_tests"
   else
     echo "== engine tests (GPU tests included)"
-    timeout 300 build-gpu/tests/culsm/culsm_tests 2>&1 | tee "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |gpu vs cpu|mixed vs|tests ran"
+    engine_tests build-gpu
     echo "== malformed corpus on the CUDA build (auto backend = cuda)"
     CULSM_BIN=build-gpu/bin/culsm timeout 200 python3 -m pytest -q -p no:cacheprovider tests/culsm 2>&1 | tail -3 | tee -a "$OUT/gtest.log"
   fi
-  for name in "${!build_pid[@]}"; do
-    [ "$name" = base ] && continue
+  for var in $(compgen -v FLAGS_); do
+    name=${var#FLAGS_}
     wait_build "$name"
-    var=FLAGS_$name
     echo "== GPU tests of the $name build ($var=${!var})" | tee -a "$OUT/gtest.log"
-    timeout 300 "build-gpu-$name/tests/culsm/culsm_tests" --gtest_filter="$gpu_tests" 2>&1 \
-      | tee -a "$OUT/gtest.log" | grep -E "^\[  (PASSED|FAILED|  SKIPPED) |tests ran"
+    engine_tests "build-gpu-$name" "$gpu_tests"
   done
 fi
 
