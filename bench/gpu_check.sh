@@ -53,11 +53,14 @@ wait_build() {  # a process is waited for once: its entry goes when it has been
   unset "build_pid[$1]"
 }
 # A variant names a step of this build ("resident") or of another ("p2p-resident"; "base" is its
-# fused step); prints the binary and the --step.
+# fused step); "mixed" is the auto step in mixed precision ("mb4-mixed": another build's). Prints
+# the binary, the --step and the --precision.
 resolve() {
-  local name=${1%%-*} step=fused
+  local name=${1%%-*} step=fused exe=build-gpu/bin/culsm precision=float64
   [ "$name" != "$1" ] && step=${1#*-}
-  if [ -n "${bin[$name]:-}" ]; then echo "${bin[$name]} $step"; else echo "build-gpu/bin/culsm $1"; fi
+  if [ -n "${bin[$name]:-}" ]; then exe=${bin[$name]}; else step=$1; fi
+  [ "$step" = mixed ] && step=auto precision=mixed
+  echo "$exe $step $precision"
 }
 cmake -S . -B build-gpu "${cuda_build[@]}" -DGTEST_SOURCE_DIR="$gtest_src" \
   >"$tmp/gpu-check-build.log" 2>&1 && cmake --build build-gpu -j"$(nproc)" >>"$tmp/gpu-check-build.log" 2>&1 \
@@ -138,11 +141,10 @@ for spec in $SIZES; do
   for backend in ${VARIANTS-two-pass fused persistent resident mixed paper cpu}; do
     [ "$backend" = cpu ] && [ "$n" -gt 4000000 ] && continue  # minutes of CPU for a number we have at 4M
     case $backend in
-      mixed) out=$(timeout 120 build-gpu/bin/culsm --backend cuda --precision mixed "$scenes/in.$n" 2>&1) ;;
       paper) out=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1) ;;
       cpu) out=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1) ;;
-      *) read -r exe step <<<"$(resolve "$backend")"
-         out=$(timeout 120 "$exe" --backend cuda --step "$step" "$scenes/in.$n" 2>&1) ;;
+      *) read -r exe step precision <<<"$(resolve "$backend")"
+         out=$(timeout 120 "$exe" --backend cuda --step "$step" --precision "$precision" "$scenes/in.$n" 2>&1) ;;
     esac
     line=$(grep -E "Loop time|error" <<<"$out" | tail -1)
     # Steady rate from the last two runs (S, 2S steps); the paper scheme runs once and is shown as is.
@@ -172,10 +174,10 @@ if [ "${CADENCE:-1}" = 1 ]; then
     >"$scenes/in.cadence-bonded-setup"
   for rep in $(seq "${REPEATS:-1}"); do
     for variant in ${CADENCE_STEPS-two-pass fused persistent resident}; do
-      read -r exe step <<<"$(resolve "$variant")"
+      read -r exe step precision <<<"$(resolve "$variant")"
       rm -f "$scenes"/d.*
       start=$EPOCHREALTIME
-      timeout 60 "$exe" --backend cuda --step "$step" --quiet "$scenes/in.cadence"
+      timeout 60 "$exe" --backend cuda --step "$step" --precision "$precision" --quiet "$scenes/in.cadence"
       echo "paper cadence wall ($variant): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" \
         | tee -a "$OUT/end_to_end.txt"
     done
@@ -189,10 +191,13 @@ if [ "${CADENCE:-1}" = 1 ]; then
   done
   # The CUDA runtime's own fixed costs on this machine (bench/gpu/cuda_startup.cu), and the whole
   # process's wall around them.
+  # `exit` leaves the context to the process's exit instead of cudaDeviceReset.
   for rep in 1 2; do
-    start=$EPOCHREALTIME
-    build-gpu/bin/culsm_cuda_startup | tee -a "$OUT/end_to_end.txt"
-    echo "cuda_startup process wall: $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" | tee -a "$OUT/end_to_end.txt"
+    for mode in reset exit; do
+      start=$EPOCHREALTIME
+      build-gpu/bin/culsm_cuda_startup $mode | tee -a "$OUT/end_to_end.txt"
+      echo "cuda_startup process wall ($mode): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" | tee -a "$OUT/end_to_end.txt"
+    done
   done
 fi
 

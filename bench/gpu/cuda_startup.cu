@@ -3,12 +3,15 @@
 // the CUDA runtime does: creating the primary context (cudaFree(nullptr), which CuLSM overlaps
 // with reading its input), the first allocation, the first launch of a kernel (module loading),
 // and the context's destruction (which CuLSM pays at exit, after its last output).
-//   usage: culsm_cuda_startup   (prints one line per stage, milliseconds since the previous one)
+//   usage: culsm_cuda_startup [exit]   (prints one line per stage, milliseconds since the previous
+//   one; `exit` frees nothing and leaves the context to the process's exit, std::_Exit: the
+//   process wall then says whether the driver's own clean-up is cheaper than cudaDeviceReset)
 #include <cuda_runtime.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 
 namespace {
 
@@ -22,7 +25,8 @@ void check(cudaError_t err, const char* what) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const bool leave_to_exit = argc > 1 && std::strcmp(argv[1], "exit") == 0;
   using clock = std::chrono::steady_clock;
   auto last = clock::now();
   auto stage = [&last](const char* name) {
@@ -47,6 +51,10 @@ int main() {
   touch<<<1, 32>>>(p);
   check(cudaDeviceSynchronize(), "second launch");
   stage("second launch and sync");
+  if (leave_to_exit) {
+    std::fflush(stdout);
+    std::_Exit(0);
+  }
   check(cudaFree(p), "cudaFree");
   check(cudaDeviceReset(), "cudaDeviceReset");
   stage("teardown (cudaDeviceReset)");

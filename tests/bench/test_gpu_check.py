@@ -97,7 +97,7 @@ def calls(env: dict[str, str]) -> list[str]:
 def test_variants_of_other_builds_run_their_binary_and_step(tree: tuple[Path, dict[str, str]]) -> None:
     work, env = tree
     env.update(BASE=".gl/base", FLAGS_p2p="-DCULSM_RESIDENT_P2P=1", FLAGS_mb4="-DCULSM_FUSED_MIN_BLOCKS=4",
-               TESTS="gpu", SIZES="12000:20000", VARIANTS="base-resident resident p2p-resident base mb4",
+               TESTS="gpu", SIZES="12000:20000", VARIANTS="base-resident resident p2p-resident base mb4 mixed mb4-mixed",
                CADENCE_STEPS="base-resident p2p-resident", CADENCE_SPLIT="setup:cpu", REPEATS="2",
                ENSEMBLE="0", PROFILE="0", MIXED_ERROR="")
     done = run(["bash", "bench/gpu_check.sh"], work, env)
@@ -117,18 +117,21 @@ def test_variants_of_other_builds_run_their_binary_and_step(tree: tuple[Path, di
     # Each variant of the table and of the cadence on its own build, with its --step.
     lines = calls(env)
     table = [c for c in lines if c.endswith("/in.12000")]
-    expected = {".gl/base/build-gpu/bin/culsm --backend cuda --step resident",
-                "build-gpu/bin/culsm --backend cuda --step resident",
-                "build-gpu-p2p/bin/culsm --backend cuda --step resident",
-                ".gl/base/build-gpu/bin/culsm --backend cuda --step fused",
-                "build-gpu-mb4/bin/culsm --backend cuda --step fused"}
-    assert {c.rsplit(" ", 1)[0] for c in table} == expected and len(table) == 5
+    f64, mixed = "--precision float64", "--step auto --precision mixed"
+    expected = {f".gl/base/build-gpu/bin/culsm --backend cuda --step resident {f64}",
+                f"build-gpu/bin/culsm --backend cuda --step resident {f64}",
+                f"build-gpu-p2p/bin/culsm --backend cuda --step resident {f64}",
+                f".gl/base/build-gpu/bin/culsm --backend cuda --step fused {f64}",
+                f"build-gpu-mb4/bin/culsm --backend cuda --step fused {f64}",
+                f"build-gpu/bin/culsm --backend cuda {mixed}",
+                f"build-gpu-mb4/bin/culsm --backend cuda {mixed}"}
+    assert {c.rsplit(" ", 1)[0] for c in table} == expected and len(table) == 7
     cadence = [c.rsplit(" ", 1)[0] for c in lines if c.endswith("/in.cadence")]
-    assert cadence == [".gl/base/build-gpu/bin/culsm --backend cuda --step resident --quiet",
-                       "build-gpu-p2p/bin/culsm --backend cuda --step resident --quiet"] * 2
+    assert cadence == [f".gl/base/build-gpu/bin/culsm --backend cuda --step resident {f64} --quiet",
+                       f"build-gpu-p2p/bin/culsm --backend cuda --step resident {f64} --quiet"] * 2
 
     throughput = (out / "throughput.txt").read_text()
-    for variant in ("base-resident", "p2p-resident", "mb4"):
+    for variant in ("base-resident", "p2p-resident", "mb4", "mb4-mixed"):
         assert any(line.split()[:2] == ["12000", variant] and "Loop time" in line for line in throughput.splitlines())
     end_to_end = (out / "end_to_end.txt").read_text()
     assert end_to_end.count("paper cadence wall (p2p-resident)") == 2
@@ -147,7 +150,7 @@ def test_minimal_device_call_runs_the_default_builds_gpu_tests_and_the_cadence(
     assert (out / "commit.txt").read_text() == "tree: test; base: test\n"
     assert "gpu_check.sh took" in (out / "summary.txt").read_text()
     cadence = [c for c in calls(env) if c.endswith("/in.cadence")]
-    assert [c.rsplit(" ", 1)[0] for c in cadence] == ["build-gpu/bin/culsm --backend cuda --step resident --quiet"]
+    assert [c.rsplit(" ", 1)[0] for c in cadence] == ["build-gpu/bin/culsm --backend cuda --step resident --precision float64 --quiet"]
     assert len(list(out.iterdir())) <= OUT_FILE_LIMIT
 
 
