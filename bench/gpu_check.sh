@@ -15,7 +15,7 @@
 #   Other builds, timed against this tree's in the same call; each NAME adds the variants `NAME`
 #   (its fused step) and `NAME-STEP` (its --step STEP, e.g. base-resident) to VARIANTS and CADENCE_STEPS:
 #   BASE=DIR builds the source tree DIR (e.g. an earlier commit's `git archive`) as NAME `base`;
-#   FLAGS_NAME="..." builds this tree with those CUDA flags (e.g. FLAGS_p2p=-DCULSM_RESIDENT_P2P=1)
+#   FLAGS_NAME="..." builds this tree with those CUDA flags (e.g. FLAGS_mb4=-DCULSM_FUSED_MIN_BLOCKS=4)
 #   and runs its GPU tests after this build's.
 set -uo pipefail
 OUT=${OUT:-/tmp/gpu-check}
@@ -52,7 +52,7 @@ wait_build() {  # a process is waited for once: its entry goes when it has been
   wait "${build_pid[$1]}" || { echo "the $1 build failed:"; tail -40 "$tmp/gpu-check-build-$1.log"; exit 1; }
   unset "build_pid[$1]"
 }
-# A variant names a step of this build ("resident") or of another ("p2p-resident"; "base" is its
+# A variant names a step of this build ("resident") or of another ("base-resident"; "base" is its
 # fused step); "mixed" is the auto step in mixed precision ("mb4-mixed": another build's). Prints
 # the binary, the --step and the --precision.
 resolve() {

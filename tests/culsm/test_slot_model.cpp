@@ -86,30 +86,3 @@ TEST(SlotModel, RefusesWhatOneWordCannotHold) {
   far.sj[0] = static_cast<int32_t>(kSlotMaxOffset + 1);
   EXPECT_FALSE(build_slot_model(far, slots)) << "offset beyond the word's range";
 }
-
-// The resident batch's point-to-point barrier waits on these ranges instead of the whole grid, so
-// a block missing from them is a race on the GPU: each block must cover the blocks it reads and
-// those that read it, and (for speed) nothing beyond their span.
-TEST(SlotModel, NeighbourBlockRangesCoverReadersAndReadBlocksOnly) {
-  // A chain 0-1-...-9 closed by one long spring 0-9; blocks of 2 particles: 0 {0,1} ... 4 {8,9}.
-  std::vector<int32_t> types(9, 1);
-  FlatModel fm = chain(10, types);
-  fm.si.insert(fm.si.end() - 1, 0);
-  fm.sj.insert(fm.sj.end() - 1, 9);
-  fm.stype.push_back(1);
-  fm.k.insert(fm.k.end() - 1, 1);
-  fm.r0.insert(fm.r0.end() - 1, 1);
-  fm.code.insert(fm.code.end() - 1, 1.1 * 1.1);
-  fm.m = 10;
-  std::vector<int32_t> si(fm.si.begin(), fm.si.end() - 1), sj(fm.sj.begin(), fm.sj.end() - 1);
-  fm.adj = build_adjacency(fm.n, si, sj);
-  SlotModel slots;
-  ASSERT_TRUE(build_slot_model(fm, slots));
-  const std::vector<int32_t> range = neighbour_block_ranges(slots, fm.n, fm.adj.width, 2);
-  const std::vector<int32_t> expected{0, 4, 0, 2, 1, 3, 2, 4, 0, 4};
-  EXPECT_EQ(range, expected);
-  // The last block may be partial: 9 particles in blocks of 4 are 3 blocks.
-  FlatModel short_chain = chain(9, std::vector<int32_t>(8, 1));
-  ASSERT_TRUE(build_slot_model(short_chain, slots));
-  EXPECT_EQ(neighbour_block_ranges(slots, 9, short_chain.adj.width, 4), (std::vector<int32_t>{0, 1, 0, 2, 1, 2}));
-}

@@ -123,23 +123,6 @@ bool build_slot_model(const FlatModel& model, SlotModel& out) {
   return true;
 }
 
-std::vector<int32_t> neighbour_block_ranges(const SlotModel& slots, int64_t n, int width, int block) {
-  const int64_t blocks = (n + block - 1) / block;
-  std::vector<int32_t> range(static_cast<size_t>(2 * blocks));
-  for (int64_t b = 0; b < blocks; ++b) range[2 * b] = range[2 * b + 1] = static_cast<int32_t>(b);
-  auto reach = [&](int64_t b, int64_t other) {
-    range[2 * b] = std::min(range[2 * b], static_cast<int32_t>(other));
-    range[2 * b + 1] = std::max(range[2 * b + 1], static_cast<int32_t>(other));
-  };
-  for (int64_t slot = 0; slot < width; ++slot)
-    for (int64_t i = 0; i < n; ++i) {
-      const int64_t bi = i / block, bj = slot_neighbour(i, slots.word[slot * n + i]) / block;
-      reach(bi, bj);  // bi reads bj's positions
-      reach(bj, bi);  // bj must not overwrite them before bi has read them
-    }
-  return range;
-}
-
 void FlatModel::unpermute_codes(const std::vector<real>& flat, std::vector<real>& out) const {
   out.resize(static_cast<size_t>(m));
   for (int64_t s = 0; s < m; ++s) out[order[s]] = flat[s];

@@ -64,13 +64,6 @@ struct SlotModel {
 };
 bool build_slot_model(const FlatModel& model, SlotModel& out);
 
-// The blocks each block of `block` consecutive particles must wait for between two fused steps
-// (the CUDA resident batch's point-to-point barrier): the blocks holding a neighbour of one of its
-// particles, and the blocks holding a particle with a neighbour in it, since those read what it is
-// about to overwrite. As one range [lo, hi] per block (2 entries each), its own block included;
-// the fused step reads nothing else, so waiting for these alone orders every read and write of
-// positions between steps.
-std::vector<int32_t> neighbour_block_ranges(const SlotModel& slots, int64_t n, int width, int block);
 // Why a backend refuses --precision mixed for a scene build_slot_model rejects.
 extern const char* const kMixedNeedsFused;
 

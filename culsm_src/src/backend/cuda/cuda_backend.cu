@@ -101,66 +101,17 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
   fused_batch_body<D, W, Mixed>(p, nsteps, share, [&grid] { grid.sync(); });
 }
 
-// Build-time switch (-DCULSM_RESIDENT_P2P=1 in CMAKE_CUDA_FLAGS) for the point-to-point flags.
-// Off by default until they have passed the GPU tests (written and compiled on a machine without
-// a GPU, eighth session; bench/RESULTS.md): 0 orders the resident batch's steps by grid.sync(),
-// the ordering those tests passed with.
-#ifndef CULSM_RESIDENT_P2P
-#define CULSM_RESIDENT_P2P 0
-#endif
-constexpr bool kResidentPointToPoint = CULSM_RESIDENT_P2P != 0;
-
-// Point-to-point barrier of the resident batch. A fused step reads only its particles' neighbours'
-// positions and writes only its own, so between two steps a block need wait only for the blocks
-// in its neighbour range (neighbour_block_ranges, device_arrays.hpp): each block publishes the
-// number of phases (the initial half step, then each fused step) it has completed, and starts
-// phase k + 1 once every block of its range has published k. Waiting for the range orders both
-// what the block reads (the range's new positions) and what it overwrites (the positions the
-// range read one step earlier, in the other buffer), so neighbouring blocks are at most one step
-// apart. Against grid.sync(): no atomic that every block of the grid hits in turn, and a slow
-// block holds back only its neighbours. Flags count on across launches from `epoch` (compared
-// as a signed difference, so wrapping is harmless) and are never reset. Release and acquire at
-// GPU scope, around a block barrier, as CUTLASS's inter-block semaphores do.
-struct StepFlags {
-  unsigned* done;        // per block: epoch + phases completed
-  const int32_t* range;  // per block: [lo, hi] of the blocks it waits for
-  unsigned epoch;
-};
-
-__device__ void publish_phase(const StepFlags& f, unsigned phase) {
-  __syncthreads();  // every thread's writes of this phase are issued before the release
-  if constexpr (!kResidentPointToPoint) return;
-  if (threadIdx.x == 0)
-    asm volatile("st.release.gpu.global.u32 [%0], %1;" ::"l"(f.done + blockIdx.x), "r"(f.epoch + phase) : "memory");
-}
-
-__device__ void wait_for_phase(const StepFlags& f, unsigned phase) {
-  if constexpr (!kResidentPointToPoint) {
-    cooperative_groups::this_grid().sync();
-    return;
-  }
-  const int lo = f.range[2 * blockIdx.x], hi = f.range[2 * blockIdx.x + 1];
-  const unsigned target = f.epoch + phase;
-  for (int b = lo + static_cast<int>(threadIdx.x); b <= hi; b += static_cast<int>(blockDim.x)) {
-    unsigned seen;
-    do {
-      asm volatile("ld.acquire.gpu.global.u32 %0, [%1];" : "=r"(seen) : "l"(f.done + b) : "memory");
-    } while (static_cast<int>(seen - target) < 0);
-  }
-  __syncthreads();
-}
-
 // The persistent batch for a scene the card holds at one particle per thread (float64, a compiled
 // width): each thread keeps its particle's position, velocity, slot words and type data in
 // registers for the whole batch and the parameter sets in shared memory, so a step reads only
 // the neighbours' positions and writes its own. After a barrier every other load of the strided
 // kernel goes back to L2, one dependent round trip after another; at 12k-47k particles those,
-// not bandwidth, are the step. Steps are ordered by StepFlags (grid.sync() unless
-// CULSM_RESIDENT_P2P). Same arithmetic in the same order as fused_batch_body (finish_component,
+// not bandwidth, are the step. Steps are ordered by grid.sync() (a point-to-point ordering among
+// neighbouring blocks was slower at 12k and 47k: bench/RESULTS.md, eleventh session). Same arithmetic in the same order as fused_batch_body (finish_component,
 // sum_slot_forces), so the same bits.
 template <int D, int W>
 __global__ void __launch_bounds__(kPersistentBlock)
-    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets, StepFlags flags) {
+    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
   namespace cg = cooperative_groups;
   const cg::grid_group grid = cg::this_grid();
   __shared__ SlotParams table[kSlotTypeMask + 1];
@@ -186,7 +137,6 @@ __global__ void __launch_bounds__(kPersistentBlock)
       p.x[c][i] = x[c];
     }
   }
-  publish_phase(flags, 1);  // its barrier also orders the table's fill before any use
   real* cur[D];  // positions read this step (home first), and the buffer the step writes
   real* next[D];
   CULSM_UNROLL
@@ -211,8 +161,7 @@ __global__ void __launch_bounds__(kPersistentBlock)
       if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
   };
   for (int64_t s = 0; s + 1 < nsteps; ++s) {
-    const unsigned phase = static_cast<unsigned>(s) + 1;  // the phases before this step
-    wait_for_phase(flags, phase);
+    grid.sync();  // the previous phase's positions are written (and, first, the table filled)
     if (mine) {
       real fs[D];
       force(fs);
@@ -222,11 +171,10 @@ __global__ void __launch_bounds__(kPersistentBlock)
         next[c][i] = x[c];
       }
     }
-    publish_phase(flags, phase + 1);
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) swap_pointers(cur[c], next[c]);
   }
-  wait_for_phase(flags, static_cast<unsigned>(nsteps));
+  grid.sync();
   if (mine) {
     real fs[D];
     force(fs);
@@ -556,14 +504,6 @@ class CudaBackend final : public Backend {
     } else {
       for (auto* b : {&word_, &first_slot_}) b->resize(0);
     }
-    if (resident_ && kResidentPointToPoint) {
-      block_range_.upload(neighbour_block_ranges(slots_, model_.n, model_.adj.width, kPersistentBlock), stream_);
-      phase_done_.upload(std::vector<unsigned>(static_cast<size_t>(persistent_blocks_for(model_.n)), 0u), stream_);
-      phase_epoch_ = 0;
-    } else {
-      block_range_.resize(0);
-      phase_done_.resize(0);
-    }
     anchor_dev_.upload(model_.anchor, stream_);
     stress_.resize(0);  // allocated by the first dump that wants stress (counted in check_fits)
     table_parts_.clear();  // block tables are rebuilt for the new model on the next observe
@@ -872,11 +812,9 @@ class CudaBackend final : public Backend {
     if constexpr (!Mixed && W > 0) {
       if (resident_) {
         int nsets = static_cast<int>(slots_.params.size());
-        StepFlags flags{phase_done_.get(), block_range_.get(), phase_epoch_};
-        void* args[] = {&p, &nsteps, &nsets, &flags};
+        void* args[] = {&p, &nsteps, &nsets};
         CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W>),
                                                      static_cast<int>(wanted), kPersistentBlock, args, 0, stream_));
-        phase_epoch_ += static_cast<unsigned>(nsteps);  // every block ends the batch at this count
         return;
       }
     }
@@ -965,9 +903,6 @@ class CudaBackend final : public Backend {
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
-  DeviceBuffer<int32_t> block_range_;  // resident batch: StepFlags::range
-  DeviceBuffer<unsigned> phase_done_;  // resident batch: StepFlags::done
-  unsigned phase_epoch_ = 0;
   DeviceBuffer<SlotParams> slot_params_;
   DeviceBuffer<int32_t> type_, fixed_mask_, si_, sj_, entry_, fixed_particles_;
   DeviceBuffer<real> mass_, v_fixed_, half_dt_over_m_, k_, r0_, code_, stress_;
