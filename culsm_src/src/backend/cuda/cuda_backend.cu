@@ -42,12 +42,6 @@ constexpr int64_t kMaxGraphSteps = 1000;  // longer batches replay several graph
 constexpr int kPersistentBlock = CULSM_PERSISTENT_BLOCK;
 static_assert(kPersistentBlock >= 32 && kPersistentBlock <= 1024 && kPersistentBlock % 32 == 0,
               "CULSM_PERSISTENT_BLOCK: a multiple of the warp size, at most 1024");
-// `--step auto` runs the persistent batch up to this size where the resident one does not fit:
-// the fourth session's loop rates had it 1.15x the graph at 12k-47k particles, 1.07x at 1M and
-// 0.97x at 4M, but those rates include graph capture; per step (the sixth session's steady
-// rates, bench/RESULTS.md) the fused graph is faster at every size measured. Not retuned yet.
-constexpr int64_t kPersistentAutoMaxParticles = 2000000;
-
 int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / kBlock); }
 // Blocks of a persistent batch at one thread per particle (before capping at what fits).
 int64_t persistent_blocks_for(int64_t n) { return (n + kPersistentBlock - 1) / kPersistentBlock; }
@@ -65,11 +59,13 @@ __global__ void particle_kernel(KernelData<D> p) {
 }
 
 // Blocks of kBlock threads the fused kernel's registers must leave room for on one SM
-// (__launch_bounds__' second argument): a build-time knob, -DCULSM_FUSED_MIN_BLOCKS=N in
-// CMAKE_CUDA_FLAGS, for timing occupancy against spills (bench/RESULTS.md); 0 leaves the
-// compiler free (70 registers in 2D at width 6: 3 blocks of 256).
+// (__launch_bounds__' second argument; -DCULSM_FUSED_MIN_BLOCKS=N in CMAKE_CUDA_FLAGS). 4 caps
+// the kernel at 64 registers (a few bytes of spill) for 50% occupancy instead of 37.5% at the
+// compiler's free choice (0: 70-72 registers, 3 blocks of 256): 1.14x-1.17x per step at 1M and
+// 4M in float64 and mixed, where the load stalls dominate, and 4-10% slower at 12k-47k, where
+// `auto` runs the resident batch in float64 (H200, eleventh session, bench/RESULTS.md).
 #ifndef CULSM_FUSED_MIN_BLOCKS
-#define CULSM_FUSED_MIN_BLOCKS 0
+#define CULSM_FUSED_MIN_BLOCKS 4
 #endif
 #if CULSM_FUSED_MIN_BLOCKS > 0
 #define CULSM_FUSED_BOUNDS __launch_bounds__(kBlock, CULSM_FUSED_MIN_BLOCKS)
@@ -468,13 +464,15 @@ class CudaBackend final : public Backend {
     // The fused step moves about a third of the bytes; it needs per-type spring parameters.
     fused_ = step_ != StepChoice::two_pass && build_slot_model(model_, slots_);
     if (mixed_ && !fused_) throw Error(kExitUsage, kMixedNeedsFused);
-    persistent_ = fused_ && cooperative_ &&
-                  (step_ == StepChoice::persistent || step_ == StepChoice::resident ||
-                   (step_ == StepChoice::automatic && model_.n <= kPersistentAutoMaxParticles));
-    // Register-resident where the card holds the scene at one thread per particle: measured on an
-    // H100 it is the fastest step at 12k-47k particles (bench/RESULTS.md, sixth session).
-    resident_ = persistent_ && (step_ == StepChoice::resident || step_ == StepChoice::automatic) && !mixed_ &&
-                fits_resident();
+    // auto: register-resident where the card holds the scene at one thread per particle (float64),
+    // the fastest step at 12k-47k; else the fused step's graph, faster per step than the strided
+    // persistent batch at every size measured (47k 3.8-4.0 against 4.4 us, 1M 1.3x-1.5x, 4M
+    // 1.2x-1.4x: H200, eleventh session, bench/RESULTS.md), so that batch runs only on request.
+    const bool cooperative_fused = fused_ && cooperative_;
+    resident_ = cooperative_fused && !mixed_ &&
+                (step_ == StepChoice::resident || step_ == StepChoice::automatic) && fits_resident();
+    persistent_ = resident_ ||
+                  (cooperative_fused && (step_ == StepChoice::persistent || step_ == StepChoice::resident));
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
