@@ -61,7 +61,7 @@ __global__ void particle_kernel(KernelData<D> p) {
 // Blocks of kBlock threads the fused kernel's registers must leave room for on one SM
 // (__launch_bounds__' second argument; -DCULSM_FUSED_MIN_BLOCKS=N in CMAKE_CUDA_FLAGS). 4 caps
 // the kernel at 64 registers (a few bytes of spill) for 50% occupancy instead of 37.5% at the
-// compiler's free choice (0: 70-72 registers, 3 blocks of 256): 1.14x-1.17x per step at 1M and
+// compiler's free choice (0: 70-72 registers, 3 blocks of 256): 1.13x-1.17x per step at 1M and
 // 4M in float64 and mixed, where the load stalls dominate, and 4-10% slower at 12k-47k, where
 // `auto` runs the resident batch in float64 (H200, eleventh session, bench/RESULTS.md).
 #ifndef CULSM_FUSED_MIN_BLOCKS
