@@ -96,21 +96,21 @@ def calls(env: dict[str, str]) -> list[str]:
 
 def test_variants_of_other_builds_run_their_binary_and_step(tree: tuple[Path, dict[str, str]]) -> None:
     work, env = tree
-    env.update(BASE=".gl/base", FLAGS_p2p="-DCULSM_RESIDENT_P2P=1", FLAGS_mb4="-DCULSM_FUSED_MIN_BLOCKS=4",
-               TESTS="gpu", SIZES="12000:20000", VARIANTS="base-resident resident p2p-resident base mb4 mixed mb4-mixed",
-               CADENCE_STEPS="base-resident p2p-resident", CADENCE_SPLIT="setup:cpu", REPEATS="2",
+    env.update(BASE=".gl/base", FLAGS_pb256="-DCULSM_PERSISTENT_BLOCK=256", FLAGS_mb4="-DCULSM_FUSED_MIN_BLOCKS=4",
+               TESTS="gpu", SIZES="12000:20000", VARIANTS="base-resident resident pb256-resident base mb4 mixed mb4-mixed",
+               CADENCE_STEPS="base-resident pb256-resident", CADENCE_SPLIT="setup:cpu", REPEATS="2",
                ENSEMBLE="0", PROFILE="0", MIXED_ERROR="")
     done = run(["bash", "bench/gpu_check.sh"], work, env)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
 
     cmake = Path(env["FAKE_LOG"] + ".cmake").read_text()
-    assert "-B build-gpu-p2p -DCULSM_CUDA=ON" in cmake and "-DCMAKE_CUDA_FLAGS=-DCULSM_RESIDENT_P2P=1" in cmake
+    assert "-B build-gpu-pb256 -DCULSM_CUDA=ON" in cmake and "-DCMAKE_CUDA_FLAGS=-DCULSM_PERSISTENT_BLOCK=256" in cmake
     assert "-DCMAKE_CUDA_FLAGS=-DCULSM_FUSED_MIN_BLOCKS=4" in cmake
     assert "-S .gl/base -B .gl/base/build-gpu" in cmake and "-DBUILD_TESTING=OFF" in cmake
 
     out = Path(env["OUT"])
     gtest = (out / "gtest.log").read_text()
-    for name, flags in (("p2p", "-DCULSM_RESIDENT_P2P=1"), ("mb4", "-DCULSM_FUSED_MIN_BLOCKS=4")):
+    for name, flags in (("pb256", "-DCULSM_PERSISTENT_BLOCK=256"), ("mb4", "-DCULSM_FUSED_MIN_BLOCKS=4")):
         assert f"== GPU tests of the {name} build (FLAGS_{name}={flags})" in gtest
         assert f"build-gpu-{name}/tests/culsm/culsm_tests --gtest_filter=*Gpu*" in gtest
 
@@ -120,7 +120,7 @@ def test_variants_of_other_builds_run_their_binary_and_step(tree: tuple[Path, di
     f64, mixed = "--precision float64", "--step auto --precision mixed"
     expected = {f".gl/base/build-gpu/bin/culsm --backend cuda --step resident {f64}",
                 f"build-gpu/bin/culsm --backend cuda --step resident {f64}",
-                f"build-gpu-p2p/bin/culsm --backend cuda --step resident {f64}",
+                f"build-gpu-pb256/bin/culsm --backend cuda --step resident {f64}",
                 f".gl/base/build-gpu/bin/culsm --backend cuda --step fused {f64}",
                 f"build-gpu-mb4/bin/culsm --backend cuda --step fused {f64}",
                 f"build-gpu/bin/culsm --backend cuda {mixed}",
@@ -128,13 +128,13 @@ def test_variants_of_other_builds_run_their_binary_and_step(tree: tuple[Path, di
     assert {c.rsplit(" ", 1)[0] for c in table} == expected and len(table) == 7
     cadence = [c.rsplit(" ", 1)[0] for c in lines if c.endswith("/in.cadence")]
     assert cadence == [f".gl/base/build-gpu/bin/culsm --backend cuda --step resident {f64} --quiet",
-                       f"build-gpu-p2p/bin/culsm --backend cuda --step resident {f64} --quiet"] * 2
+                       f"build-gpu-pb256/bin/culsm --backend cuda --step resident {f64} --quiet"] * 2
 
     throughput = (out / "throughput.txt").read_text()
-    for variant in ("base-resident", "p2p-resident", "mb4", "mb4-mixed"):
+    for variant in ("base-resident", "pb256-resident", "mb4", "mb4-mixed"):
         assert any(line.split()[:2] == ["12000", variant] and "Loop time" in line for line in throughput.splitlines())
     end_to_end = (out / "end_to_end.txt").read_text()
-    assert end_to_end.count("paper cadence wall (p2p-resident)") == 2
+    assert end_to_end.count("paper cadence wall (pb256-resident)") == 2
     assert end_to_end.count("paper cadence wall (cpu auto, setup)") == 2
     assert len(list(out.iterdir())) <= OUT_FILE_LIMIT
 

@@ -15,7 +15,7 @@ namespace culsm {
 
 // Which step a backend runs (kernel_data.hpp): all give the same bits, they differ in speed.
 // automatic: the backend's faster one (CPU: two-pass; CUDA: fused where the springs allow it,
-// resident where that fits, else persistent up to 2M particles). persistent: the fused step with
+// resident where that fits, else fused). persistent: the fused step with
 // a whole batch in one cooperative CUDA kernel (a grid-wide barrier between steps instead of a
 // launch per step); on the CPU it is the fused step. resident: the persistent batch with each
 // particle's state held in registers across the batch (float64, one thread per particle;
