@@ -63,7 +63,8 @@ __global__ void particle_kernel(KernelData<D> p) {
 // the kernel at 64 registers (a few bytes of spill) for 50% occupancy instead of 37.5% at the
 // compiler's free choice (0: 70-72 registers, 3 blocks of 256): 1.13x-1.17x per step at 1M and
 // 4M in float64 and mixed, where the load stalls dominate, and 4-10% slower at 12k-47k, where
-// `auto` runs the resident batch in float64 (H200, eleventh session, bench/RESULTS.md).
+// `auto` runs the resident batch in float64 (2D scenes, H200, eleventh session,
+// bench/RESULTS.md; 3D scenes pass the GPU tests with it but were not timed).
 #ifndef CULSM_FUSED_MIN_BLOCKS
 #define CULSM_FUSED_MIN_BLOCKS 4
 #endif
@@ -103,8 +104,9 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
 // the neighbours' positions and writes its own. After a barrier every other load of the strided
 // kernel goes back to L2, one dependent round trip after another; at 12k-47k particles those,
 // not bandwidth, are the step. Steps are ordered by grid.sync() (a point-to-point ordering among
-// neighbouring blocks was slower at 12k and 47k: bench/RESULTS.md, eleventh session). Same arithmetic in the same order as fused_batch_body (finish_component,
-// sum_slot_forces), so the same bits.
+// neighbouring blocks was slower at 12k and 47k: bench/RESULTS.md, eleventh session). Same
+// arithmetic in the same order as fused_batch_body (finish_component, sum_slot_forces), so the
+// same bits.
 template <int D, int W>
 __global__ void __launch_bounds__(kPersistentBlock)
     resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
