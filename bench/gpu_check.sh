@@ -3,7 +3,8 @@
 # suite including the GPU tests, the malformed-input corpus on the CUDA build, and a throughput
 # sweep CPU vs GPU. Everything is logged under $OUT; the summary is printed last.
 #   usage: bench/gpu_check.sh [--tests-only]   (GoogleTest sources in .gtest/ when the machine has none)
-#   $OUT holds at most 8 files (the device tool's limit); build logs and specimens go under TMPDIR (/tmp).
+#   $OUT holds at most 8 files (the device tool's limit: summary.txt, commit.txt and the parts'
+#   logs); build logs and specimens go under TMPDIR (/tmp).
 #   Settings narrow the call (an empty list skips its part):
 #   TESTS=0 skips the tests (a benchmark-only call); TESTS=gpu runs only the GPU tests (GPU_TESTS, a gtest filter).
 #   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent resident" the throughput sweep.
@@ -23,6 +24,16 @@ tmp=${TMPDIR:-/tmp}
 mkdir -p "$OUT"
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
+# Once per call: everything printed also goes to $OUT/summary.txt, with the call's wall time, and
+# .gl/commit (the tree's name: the device's git metadata is stale) to $OUT/commit.txt.
+if [ -z "${GPU_CHECK_LOGGED:-}" ]; then
+  [ -f .gl/commit ] && cp .gl/commit "$OUT/commit.txt"
+  start=$EPOCHSECONDS
+  GPU_CHECK_LOGGED=1 bash "$0" "$@" 2>&1 | tee "$OUT/summary.txt"
+  rc=${PIPESTATUS[0]}
+  echo "gpu_check.sh took $((EPOCHSECONDS - start)) s" | tee -a "$OUT/summary.txt"
+  exit "$rc"
+fi
 {
   nvidia-smi --query-gpu=name,memory.total,memory.free,driver_version,clocks.max.sm --format=csv
   nvcc --version | tail -1

@@ -23,8 +23,4 @@ case ${LEVEL:-full} in
   minimal) export TESTS=gpu SIZES="" CADENCE_STEPS=resident CADENCE_SPLIT="setup setup:cpu" ;;
   *) echo "device-call.sh: LEVEL must be full, short or minimal, not '${LEVEL:-}'" >&2; exit 2 ;;
 esac
-mkdir -p "$OUT"
-cat .gl/commit >"$OUT/commit.txt"
-start=$EPOCHSECONDS
-bash "$(dirname "$0")/../../gpu_check.sh" 2>&1 | tee "$OUT/summary.txt"
-echo "gpu_check.sh took $((EPOCHSECONDS - start)) s" | tee -a "$OUT/summary.txt"
+exec bash "$(dirname "$0")/../../gpu_check.sh"

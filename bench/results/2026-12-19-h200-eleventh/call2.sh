@@ -9,8 +9,4 @@ set -euo pipefail
 export OUT=${OUT:-/tmp/out} TESTS=gpu ENSEMBLE=0 PROFILE=0 MIXED_ERROR="" BASE=.gl/base \
   FLAGS_mb4=-DCULSM_FUSED_MIN_BLOCKS=4 SIZES="47000:20000 1000000:2000 4000000:1000" \
   VARIANTS="fused mb4 base persistent mixed mb4-mixed fused mb4 base persistent mixed mb4-mixed" CADENCE_STEPS=resident CADENCE_SPLIT=setup
-mkdir -p "$OUT"
-cat .gl/commit >"$OUT/commit.txt"
-start=$EPOCHSECONDS
-bash "$(dirname "$0")/../../gpu_check.sh" 2>&1 | tee "$OUT/summary.txt"
-echo "gpu_check.sh took $((EPOCHSECONDS - start)) s" | tee -a "$OUT/summary.txt"
+exec bash "$(dirname "$0")/../../gpu_check.sh"
