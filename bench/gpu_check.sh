@@ -8,7 +8,7 @@
 #   Settings narrow the call (an empty list skips its part):
 #   TESTS=0 skips the tests (a benchmark-only call); TESTS=gpu runs only the GPU tests (GPU_TESTS, a gtest filter).
 #   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent resident" the throughput sweep.
-#   CADENCE=0 skips the paper cadence; CADENCE_STEPS its step variants, CADENCE_SPLIT its split runs
+#   CADENCE=0 skips the paper cadence; CADENCE_N its particles (47000); CADENCE_STEPS its step variants, CADENCE_SPLIT its split runs
 #   (nodump nooutput setup setup:cpu bonded bonded-setup bonded-setup:cpu); REPEATS=N runs them all N times.
 #   ENSEMBLE=0 skips the ensemble; PROFILE=0 skips Nsight Compute; MIXED_ERROR="47000:20000" the
 #   sizes:steps of the mixed-precision error check; FIG7=DIR times the Fig. 7 composites
@@ -166,9 +166,10 @@ for spec in $SIZES; do
 done
 
 if [ "${CADENCE:-1}" = 1 ]; then
-  echo "== the paper's cadence: 47k particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"
-  prepare 47000
-  data=$scenes/lat47000.data
+  cn=${CADENCE_N:-47000}  # the paper's composite has 46,836 particles; its example 12,046
+  echo "== the paper's cadence: $cn particles, 100k steps, dump every 1000, thermo every 100 (wall, end to end)"
+  prepare "$cn"
+  data=$scenes/lat$cn.data
   { cat "$data.setup"; printf "thermo 100 %s/thermo.csv\ndump %s/d.%%d 1000 id type x y vx vy\nrun 0.1 100000\n" \
     "$scenes" "$scenes"; } >"$scenes/in.cadence"
   # Where the wall time goes: the same script without its dumps, without any output, and with no
@@ -178,10 +179,10 @@ if [ "${CADENCE:-1}" = 1 ]; then
   grep -v "^dump" "$scenes/in.cadence" >"$scenes/in.cadence-nodump"
   grep -v -e "^dump" -e "^thermo" "$scenes/in.cadence" >"$scenes/in.cadence-nooutput"
   { cat "$data.setup"; printf "run 0.1 0\n"; } >"$scenes/in.cadence-setup"
-  [ -f "$scenes/bonded47000.data" ] || { cat "$data.setup"; printf "write_data %s/bonded47000.data\n" "$scenes"; } \
+  [ -f "$scenes/bonded$cn.data" ] || { cat "$data.setup"; printf "write_data %s/bonded$cn.data\n" "$scenes"; } \
     | build-gpu/bin/culsm --quiet
-  sed -e "s|^read_data .*|read_data $scenes/bonded47000.data|" -e "/^create_bonds/d" "$scenes/in.cadence" >"$scenes/in.cadence-bonded"
-  sed -e "s|^read_data .*|read_data $scenes/bonded47000.data|" -e "/^create_bonds/d" "$scenes/in.cadence-setup" \
+  sed -e "s|^read_data .*|read_data $scenes/bonded$cn.data|" -e "/^create_bonds/d" "$scenes/in.cadence" >"$scenes/in.cadence-bonded"
+  sed -e "s|^read_data .*|read_data $scenes/bonded$cn.data|" -e "/^create_bonds/d" "$scenes/in.cadence-setup" \
     >"$scenes/in.cadence-bonded-setup"
   for rep in $(seq "${REPEATS:-1}"); do
     for variant in ${CADENCE_STEPS-two-pass fused persistent resident}; do

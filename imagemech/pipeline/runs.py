@@ -22,13 +22,13 @@ from imagemech.pipeline.scenes import load_scene
 log = logging.getLogger(__name__)
 
 # "backend" is the engine's own description: "cpu threads 2 [fused]" or
-# "cuda device 0 (NVIDIA H100 80GB HBM3) fused|fused persistent|fused persistent resident|two-pass"
-# (step: fused, persistent, resident or two-pass).
+# "cuda device 0 (NVIDIA H100 80GB HBM3) fused|fused persistent|fused persistent resident|
+# fused persistent cluster|two-pass" (step: fused, persistent, resident, cluster or two-pass).
 _PROVENANCE = re.compile(r"culsm (?P<version>\S+) commit (?P<commit>\S+) backend (?P<describe>.+?) "
                          r"precision (?P<precision>\S+)")
 _CPU = re.compile(r"^cpu threads (?P<threads>\d+)(?: (?P<step>fused))?$")
-_CUDA = re.compile(r"^cuda device (?P<device>\d+) \((?P<gpu>.*)\) (?:fused (?=persistent))?(?:persistent (?=resident))?"
-                   r"(?P<step>resident|persistent|fused|two-pass)$")
+_CUDA = re.compile(r"^cuda device (?P<device>\d+) \((?P<gpu>.*)\) (?:fused (?=persistent))?"
+                   r"(?:persistent (?=resident|cluster))?(?P<step>resident|cluster|persistent|fused|two-pass)$")
 
 
 def parse_provenance(line: str) -> dict[str, str]:

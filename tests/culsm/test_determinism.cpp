@@ -102,7 +102,7 @@ TEST(Determinism, FusedStepGivesTheTwoPassStepsBits) {
 }
 
 TEST(Determinism, PersistentStepsRunAsTheFusedStepOnTheCpu) {
-  // --step persistent and resident are CUDA launch schemes; the CPU backend runs their
+  // --step persistent, resident and cluster are CUDA launch schemes; the CPU backend runs their
   // arithmetic, the fused step, and says so in the provenance line rather than naming a kernel it
   // does not have.
   const std::string dir = test::scratch_dir("det_persistent");
@@ -110,8 +110,10 @@ TEST(Determinism, PersistentStepsRunAsTheFusedStepOnTheCpu) {
   fs::create_directories(fused);
   test::run_script(test::pulled_lattice(dir, fused, 41, 23, kSpring, 0.05) + "run 0.1 1000\n", BackendChoice::cpu, 2,
                    StepChoice::fused);
-  for (const StepChoice step : {StepChoice::persistent, StepChoice::resident}) {
-    const std::string pers = dir + (step == StepChoice::resident ? "/resident" : "/persistent");
+  for (const StepChoice step : {StepChoice::persistent, StepChoice::resident, StepChoice::cluster}) {
+    const std::string pers = dir + (step == StepChoice::resident  ? "/resident"
+                                    : step == StepChoice::cluster ? "/cluster"
+                                                                  : "/persistent");
     fs::create_directories(pers);
     const Session s = test::run_script(test::pulled_lattice(dir, pers, 41, 23, kSpring, 0.05) + "run 0.1 1000\n",
                                        BackendChoice::cpu, 2, step);

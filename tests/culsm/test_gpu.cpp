@@ -143,8 +143,10 @@ TEST(Gpu, MixedPrecisionGivesTheCpusMixedBits) {
 
 TEST(Gpu, PersistentStepGivesTheFusedStepsBitsThroughFracture) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
-  // One cooperative kernel per batch (strided, and register-resident) against the graph of one
-  // kernel per step, in float64 and mixed precision (resident runs mixed as persistent), through
+  // One cooperative kernel per batch (strided, register-resident, and in one thread-block cluster
+  // with the positions in distributed shared memory: 943 particles over 16 blocks, so most
+  // neighbours of a block's edge rows live in another block) against the graph of one kernel per
+  // step, in float64 and mixed precision (resident and cluster run mixed as persistent), through
   // fracture: the same arithmetic in the same order, so the same bits.
   const std::string dir = test::scratch_dir("gpu_persistent");
   const std::string run = "run 0.1 2000\n";
@@ -152,15 +154,17 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsThroughFracture) {
   for (const Precision pr : {Precision::float64, Precision::mixed}) {
     const std::string tag = pr == Precision::mixed ? "mixed" : "float64";
     const auto out = [&](const char* b) { return dir + "/" + tag + b; };
-    for (const char* b : {"persistent", "resident", "fused"}) fs::create_directories(out(b));
+    for (const char* b : {"persistent", "resident", "cluster", "fused"}) fs::create_directories(out(b));
     test::run_script(test::pulled_lattice(dir, out("fused"), 41, 23, "leb 1 1 1.05", 0.05) + run, BackendChoice::cuda,
                      1, StepChoice::fused, pr);
-    for (const StepChoice step : {StepChoice::persistent, StepChoice::resident}) {
-      const char* b = step == StepChoice::resident ? "resident" : "persistent";
+    for (const StepChoice step : {StepChoice::persistent, StepChoice::resident, StepChoice::cluster}) {
+      const char* b = step == StepChoice::resident ? "resident" : step == StepChoice::cluster ? "cluster" : "persistent";
       const Session ps = test::run_script(test::pulled_lattice(dir, out(b), 41, 23, "leb 1 1 1.05", 0.05) + run,
                                           BackendChoice::cuda, 1, step, pr);
-      const bool resident = step == StepChoice::resident && pr == Precision::float64;
-      ASSERT_NE(ps.provenance.find(resident ? "persistent resident" : "persistent"), std::string::npos) << ps.provenance;
+      const char* expected = pr == Precision::mixed || step == StepChoice::persistent ? "persistent"
+                             : step == StepChoice::resident                          ? "persistent resident"
+                                                                                     : "persistent cluster";
+      ASSERT_NE(ps.provenance.find(expected), std::string::npos) << ps.provenance;
       for (int s = 0; s <= 2000; s += 250) {
         const std::string name = "/d." + std::to_string(s);
         EXPECT_EQ(test::read_file(out(b) + name), test::read_file(out("fused") + name)) << tag << " " << b << " step " << s;
@@ -177,7 +181,7 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsForEveryBatchLength) {
   // Runs (so batches) of 1 to 6 steps, the state written after each: odd and even lengths end
   // on different position buffers, length 1 has no fused step at all.
   const std::string dir = test::scratch_dir("gpu_persistent_lengths");
-  for (const char* b : {"persistent", "resident", "fused"}) fs::create_directories(dir + "/" + b);
+  for (const char* b : {"persistent", "resident", "cluster", "fused"}) fs::create_directories(dir + "/" + b);
   const auto script = [&](const std::string& out) {
     std::string s = test::pulled_lattice(dir, out, 41, 23, "leb 1 1 1.05", 0.05);
     for (int len = 1; len <= 6; ++len) s += "run 0.1 " + std::to_string(len) + "\nwrite_data " + out + "/w." + std::to_string(len) + "\n";
@@ -185,13 +189,29 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsForEveryBatchLength) {
   };
   test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
   test::run_script(script(dir + "/resident"), BackendChoice::cuda, 1, StepChoice::resident);
+  test::run_script(script(dir + "/cluster"), BackendChoice::cuda, 1, StepChoice::cluster);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
-  for (const char* b : {"persistent", "resident"})
+  for (const char* b : {"persistent", "resident", "cluster"})
     for (int len = 1; len <= 6; ++len) {
       const std::string name = "/w." + std::to_string(len);
       EXPECT_EQ(test::read_file(dir + "/" + b + name), test::read_file(dir + "/fused" + name))
           << b << " after a batch of " << len << " steps";
     }
+}
+
+TEST(Gpu, ClusterStepLeavesAScenePastOneClusterToTheResidentStep) {
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
+  // 120 x 110 = 13,200 particles: more than one cluster's 16 x 768 threads, so --step cluster runs
+  // the resident step (and says so), with the fused step's bits.
+  const std::string dir = test::scratch_dir("gpu_cluster_fallback");
+  for (const char* b : {"cluster", "fused"}) fs::create_directories(dir + "/" + b);
+  const std::string run = "run 0.1 500\n";
+  const Session cs = test::run_script(test::pulled_lattice(dir, dir + "/cluster", 120, 110, "leb 1 1 1.02", 0.05) + run,
+                                      BackendChoice::cuda, 1, StepChoice::cluster);
+  EXPECT_NE(cs.provenance.find("persistent resident"), std::string::npos) << cs.provenance;
+  test::run_script(test::pulled_lattice(dir, dir + "/fused", 120, 110, "leb 1 1 1.02", 0.05) + run, BackendChoice::cuda,
+                   1, StepChoice::fused);
+  EXPECT_EQ(test::read_file(dir + "/cluster/d.500"), test::read_file(dir + "/fused/d.500"));
 }
 
 TEST(Gpu, PersistentStepStridesOverMoreParticlesThanTheCardHoldsThreads) {
@@ -231,11 +251,13 @@ TEST(Gpu, ThreeDimensionalPersistentStepsGiveTheCpusBitsThroughFracture) {
   };
   const Session rs = test::run_script(script(dir + "/resident"), BackendChoice::cuda, 1, StepChoice::resident);
   ASSERT_NE(rs.provenance.find("persistent resident"), std::string::npos) << rs.provenance;
+  const Session cs = test::run_script(script(dir + "/cluster"), BackendChoice::cuda, 1, StepChoice::cluster);
+  ASSERT_NE(cs.provenance.find("persistent cluster"), std::string::npos) << cs.provenance;
   test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
   test::run_script(script(dir + "/cpu"), BackendChoice::cpu, 2, StepChoice::fused);
   const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
-  for (const char* other : {"persistent", "fused", "cpu"}) {
+  for (const char* other : {"cluster", "persistent", "fused", "cpu"}) {
     if (std::string(other) != "cpu") {
       EXPECT_EQ(rows(test::read_file(dir + "/resident/thermo.csv")), rows(test::read_file(dir + "/" + other + "/thermo.csv")))
           << other;

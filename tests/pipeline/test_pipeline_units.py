@@ -208,6 +208,9 @@ def test_engine_provenance_line():
     r = runs.parse_provenance("# culsm 0.1.0 commit x backend cuda device 0 (NVIDIA H100) fused persistent resident "
                               "precision float64")
     assert (r["gpu"], r["step"]) == ("NVIDIA H100", "resident")
+    c = runs.parse_provenance("# culsm 0.1.0 commit x backend cuda device 0 (NVIDIA H100) fused persistent cluster "
+                              "precision float64")
+    assert (c["gpu"], c["step"]) == ("NVIDIA H100", "cluster")
     assert runs.parse_provenance("nonsense") == {}
 
 

@@ -23,13 +23,16 @@ constexpr const char* kHelp =
     "  --backend auto|cpu|cuda  where to run (auto: CUDA when a GPU is present)\n"
     "  --threads N              OpenMP threads of the CPU backend (default: one per 2048 particles,\n"
     "                           at most OMP_NUM_THREADS or all cores; results do not depend on it)\n"
-    "  --step auto|two-pass|fused|persistent|resident  the time step's kernels (same bits;\n"
-    "                           auto: the backend's faster one: two-pass on the CPU; on CUDA\n"
-    "                           resident where it fits, else fused where every spring of a type\n"
-    "                           shares K, R0, RC; persistent: a batch of steps in one kernel;\n"
+    "  --step auto|two-pass|fused|persistent|resident|cluster  the time step's kernels (same\n"
+    "                           bits; auto: the backend's faster one: two-pass on the CPU; on\n"
+    "                           CUDA resident where it fits, else fused where every spring of a\n"
+    "                           type shares K, R0, RC; persistent: a batch of steps in one kernel;\n"
     "                           resident: persistent with each particle's state in registers,\n"
     "                           float64 scenes the card holds at one thread per particle (else\n"
-    "                           persistent); the CPU runs all three as fused)\n"
+    "                           persistent); cluster: resident in one thread-block cluster with\n"
+    "                           the positions in its shared memory, float64 scenes of up to 12,288\n"
+    "                           particles on sm_90 and later (else resident); the CPU runs all\n"
+    "                           four as fused)\n"
     "  --precision float64|mixed  storage of the time step (default float64). mixed: float32\n"
     "                           displacements over float32 reference positions re-taken every\n"
     "                           1000 steps, and float32 velocities; float64 arithmetic; fused\n"
@@ -85,7 +88,8 @@ culsm::Options parse_options(int argc, char** argv) {
       else if (st == "fused") opt.step = culsm::StepChoice::fused;
       else if (st == "persistent") opt.step = culsm::StepChoice::persistent;
       else if (st == "resident") opt.step = culsm::StepChoice::resident;
-      else usage_error("--step must be auto, two-pass, fused, persistent or resident");
+      else if (st == "cluster") opt.step = culsm::StepChoice::cluster;
+      else usage_error("--step must be auto, two-pass, fused, persistent, resident or cluster");
     } else if (a == "--precision") {
       const std::string pr = value();
       if (pr == "float64") opt.precision = culsm::Precision::float64;

@@ -19,8 +19,10 @@ namespace culsm {
 // a whole batch in one cooperative CUDA kernel (a grid-wide barrier between steps instead of a
 // launch per step); on the CPU it is the fused step. resident: the persistent batch with each
 // particle's state held in registers across the batch (float64, one thread per particle;
-// anything else runs persistent); on the CPU it is the fused step.
-enum class StepChoice { automatic, two_pass, fused, persistent, resident };
+// anything else runs persistent); on the CPU it is the fused step. cluster: the resident batch in
+// one thread-block cluster (CUDA sm_90+, positions in distributed shared memory, up to 12,288
+// particles; anything else runs resident); on the CPU it is the fused step.
+enum class StepChoice { automatic, two_pass, fused, persistent, resident, cluster };
 
 // Storage precision of the step (kernel_data.hpp): float64, or float32 displacements and
 // velocities over float32 reference positions, with float64 arithmetic (fused step only).

@@ -59,7 +59,7 @@ class CpuBackend final : public Backend {
     // The two-pass step (one square root per spring) is the faster one on CPUs. The fused step,
     // the GPU's, runs here on request: the tests use it to show that both steps give the same bits.
     fused_ = (step_ == StepChoice::fused || step_ == StepChoice::persistent || step_ == StepChoice::resident ||
-              mixed_) &&
+              step_ == StepChoice::cluster || mixed_) &&
              build_slot_model(model_, slots_);
     if (mixed_ && !fused_) throw Error(kExitUsage, kMixedNeedsFused);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays

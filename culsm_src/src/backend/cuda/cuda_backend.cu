@@ -196,6 +196,130 @@ __global__ void __launch_bounds__(kPersistentBlock)
   for (int64_t k = ui; k < p.m; k += stride) sync_code_body(p, k);
 }
 
+// The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
+// scene in one thread-block cluster, one particle per thread. After grid.sync() every
+// neighbour load of the resident step goes to L2 (the barrier's acquire invalidates L1), and
+// barrier, stores and loads chain a few L2 round trips per step whatever the scene's size. Here
+// the positions live, double-buffered, in the shared memory of the block that owns them, a
+// neighbour's position is read from its owner's shared memory through distributed shared
+// memory, and steps are ordered by the cluster's hardware barrier. The price: at most
+// kClusterMaxBlocks SMs do the arithmetic. Block b owns particles [b * chunk, (b + 1) * chunk)
+// (chunk = blockDim.x); `magic` = ceil(2^32 / chunk) gives a neighbour's block as one __umulhi
+// (exact for j * chunk < 2^32, here at most 2^14 * 2^10). Same arithmetic in the same order as
+// resident_batch_kernel, so the same bits. 768 threads leave 80 registers per thread (2D, 6
+// slots: 24 bytes of spill; 1024 threads, 64 registers: 156 bytes), so the step holds up to
+// 16 x 768 = 12,288 particles: the paper's 12,046-particle example, not its 47k composite.
+constexpr int kClusterMaxThreads = 768;
+constexpr int kClusterMaxBlocks = 16;  // the non-portable cluster size of sm_90 (8 is portable)
+
+// The 32-bit shared::cluster address of `local` (in this block's shared memory) in block
+// `rank`'s shared memory: half the registers of a generic pointer (map_shared_rank).
+__device__ uint32_t cluster_address(const real* local, uint32_t rank) {
+  uint32_t out = 0;
+  const auto at = static_cast<uint32_t>(__cvta_generic_to_shared(local));
+  asm volatile("mapa.shared::cluster.u32 %0, %1, %2;" : "=r"(out) : "r"(at), "r"(rank));
+  return out;
+}
+
+// A load from distributed shared memory; volatile and a memory clobber keep it between the
+// cluster barriers it sits between (the compiler sees neither the address's aliasing nor the
+// other blocks' stores).
+__device__ real load_cluster(uint32_t address) {
+  real out;
+  asm volatile("ld.shared::cluster.f64 %0, [%1];" : "=d"(out) : "r"(address) : "memory");
+  return out;
+}
+
+template <int D, int W>
+__global__ void __launch_bounds__(kClusterMaxThreads, 1)
+    cluster_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets, uint32_t magic) {
+#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 900
+  namespace cg = cooperative_groups;
+  const cg::cluster_group cluster = cg::this_cluster();
+  extern __shared__ real pos[];  // [buffer][component][local particle]: 2 x D x chunk
+  __shared__ SlotParams table[kSlotTypeMask + 1];
+  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
+  const uint32_t chunk = blockDim.x, l = threadIdx.x;
+  const uint32_t ui = cluster.block_rank() * chunk + l;
+  const bool mine = ui < p.n;
+  const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
+  const int32_t n = static_cast<int32_t>(p.n);
+  real x[D], v[D], f[D], h = 0, vfix[D];
+  int32_t mask = 0, w[W];
+  uint32_t nb[W];  // each slot's neighbour in buffer 0 of its owner's shared memory (shared::cluster)
+  if (mine) {
+    const int32_t t = p.type[i];
+    h = p.half_dt_over_m[t];
+    mask = p.fixed_mask[t];
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot) {
+      w[slot] = p.word[slot * n + i];
+      const uint32_t j = static_cast<uint32_t>(i + (w[slot] >> kSlotOffsetShift));  // slot_neighbour
+      const uint32_t owner = __umulhi(j, magic);
+      nb[slot] = cluster_address(pos + (j - owner * chunk), owner);
+    }
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) {
+      vfix[c] = p.v_fixed[3 * t + c];
+      x[c] = p.x[c][i];
+      v[c] = p.v[c][i];
+      initial_integrate(x[c], v[c], p.f[c][i], h, p.dt, (mask >> c) & 1u, vfix[c]);  // initial_body
+      pos[c * chunk + l] = x[c];
+    }
+  }
+  uint32_t cur = 0;  // offset of the buffer read this step: 0 or D * chunk
+  const auto force = [&](real out[D]) {
+    real d[W][D];
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot) {
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) d[slot][c] = load_cluster(nb[slot] + (cur + c * chunk) * sizeof(real)) - x[c];
+    }
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) out[c] = 0;
+    const uint32_t breaks = sum_slot_forces<D, W>(w, d, table, out);
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot)
+      if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
+  };
+  for (int64_t s = 0; s + 1 < nsteps; ++s) {
+    // Every block runs (a block's shared memory is reachable only then) and the previous
+    // phase's positions are written (first: the table and buffer 0).
+    cluster.sync();
+    const uint32_t next = D * chunk - cur;
+    if (mine) {
+      real fs[D];
+      force(fs);
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) {
+        finish_component<StepEnd::fused_next_initial>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
+        pos[next + c * chunk + l] = x[c];
+      }
+    }
+    cur = next;
+  }
+  cluster.sync();
+  if (mine) {
+    real fs[D];
+    force(fs);
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) {
+      f[c] = finish_component<StepEnd::final_only>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
+      p.x[c][i] = x[c];
+      p.v[c][i] = v[c];
+      p.f[c][i] = f[c];
+    }
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot) p.word[slot * n + i] = w[slot];
+  }
+  // No block leaves while another may still read its shared memory, and every slot word is
+  // stored (release and acquire at cluster scope) before the springs' codes follow them.
+  cluster.sync();
+  const int64_t stride = static_cast<int64_t>(cluster.num_blocks()) * chunk;
+  for (int64_t k = ui; k < p.m; k += stride) sync_code_body(p, k);
+#endif
+}
+
 template <int D>
 __global__ void fold_in_kernel(KernelData<D> p) {
   const int64_t i = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
@@ -340,6 +464,34 @@ __global__ void stress_kernel(KernelData<D> p, int64_t first, int64_t count, rea
   for (int q = 0; q < 6; ++q) out[q * count + k] = s[q];
 }
 
+// Launch shape of cluster_batch_kernel: one cluster of `blocks` blocks.
+struct ClusterShape {
+  int blocks = 0, threads = 0;
+  size_t shared = 0;  // dynamic shared memory per block: the two position buffers
+  uint32_t magic = 0;  // ceil(2^32 / threads)
+  cudaStream_t stream = nullptr;
+};
+
+// cudaLaunchKernelEx's configuration for a ClusterShape (it points at its own attribute).
+struct ClusterLaunch {
+  cudaLaunchConfig_t config{};
+  cudaLaunchAttribute attribute{};
+  explicit ClusterLaunch(const ClusterShape& s) {
+    attribute.id = cudaLaunchAttributeClusterDimension;
+    attribute.val.clusterDim.x = static_cast<unsigned>(s.blocks);
+    attribute.val.clusterDim.y = 1;
+    attribute.val.clusterDim.z = 1;
+    config.gridDim = dim3(static_cast<unsigned>(s.blocks));
+    config.blockDim = dim3(static_cast<unsigned>(s.threads));
+    config.dynamicSmemBytes = s.shared;
+    config.stream = s.stream;
+    config.attrs = &attribute;
+    config.numAttrs = 1;
+  }
+  ClusterLaunch(const ClusterLaunch&) = delete;
+  ClusterLaunch& operator=(const ClusterLaunch&) = delete;
+};
+
 // A typed device allocation.
 template <typename T>
 class DeviceBuffer {
@@ -444,6 +596,9 @@ class CudaBackend final : public Backend {
     name_ = prop.name;
     sms_ = prop.multiProcessorCount;
     cooperative_ = prop.cooperativeLaunch != 0;
+    int clusters = 0;
+    CULSM_CUDA_CHECK(cudaDeviceGetAttribute(&clusters, cudaDevAttrClusterLaunch, device_));
+    clusters_ = clusters != 0 && prop.major >= 9;  // the cluster kernel's body is compiled for sm_90+
     CULSM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
   }
   ~CudaBackend() override {
@@ -453,11 +608,18 @@ class CudaBackend final : public Backend {
 
   std::string describe() const override {
     return "cuda device " + std::to_string(device_) + " (" + name_ + ")" +
-           (resident_ ? " fused persistent resident" : persistent_ ? " fused persistent" : fused_ ? " fused" : " two-pass");
+           (cluster_.blocks > 0 ? " fused persistent cluster"
+            : resident_         ? " fused persistent resident"
+            : persistent_       ? " fused persistent"
+            : fused_            ? " fused"
+                                : " two-pass");
   }
 
   std::string memory_report() const override {
-    return describe() + ": " + gib(free_bytes_) + " of " + gib(total_bytes_) + " GiB free, the scene needs " +
+    const std::string shape = cluster_.blocks > 0 ? " (" + std::to_string(cluster_.blocks) + " blocks of " +
+                                                        std::to_string(cluster_.threads) + " threads)"
+                                                  : "";
+    return describe() + shape + ": " + gib(free_bytes_) + " of " + gib(total_bytes_) + " GiB free, the scene needs " +
            gib(needed_bytes_) + " GiB";
   }
 
@@ -470,11 +632,14 @@ class CudaBackend final : public Backend {
     // the fastest step at 12k-47k; else the fused step's graph, faster per step than the strided
     // persistent batch at every size measured (47k 3.8-4.0 against 4.4 us, 1M 1.3x-1.5x, 4M
     // 1.2x-1.4x: H200, eleventh session, bench/RESULTS.md), so that batch runs only on request.
+    // cluster: one thread-block cluster where it holds the scene, else as resident.
     const bool cooperative_fused = fused_ && cooperative_;
-    resident_ = cooperative_fused && !mixed_ &&
-                (step_ == StepChoice::resident || step_ == StepChoice::automatic) && fits_resident();
-    persistent_ = resident_ ||
-                  (cooperative_fused && (step_ == StepChoice::persistent || step_ == StepChoice::resident));
+    cluster_ = ClusterShape{};
+    if (fused_ && !mixed_ && clusters_ && step_ == StepChoice::cluster) cluster_ = fit_cluster();
+    const bool resident_asked = step_ == StepChoice::resident || step_ == StepChoice::cluster;
+    resident_ = cluster_.blocks > 0 ||
+                (cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) && fits_resident());
+    persistent_ = resident_ || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -803,6 +968,46 @@ class CudaBackend final : public Backend {
     return fits;
   }
 
+  // The cluster step's shape for the loaded scene: the most blocks (each one more SM of
+  // arithmetic) of a cluster the card can schedule, at up to kClusterMaxThreads particles each;
+  // blocks = 0 where none holds the scene (over 16 x 768 particles, no compiled width, small clusters).
+  ClusterShape fit_cluster() {
+    ClusterShape best;
+    dispatch([&](auto p) {
+      constexpr int D = decltype(p)::dim;
+      with_width(p.width, [&](auto width) {
+        constexpr int W = decltype(width)::value;
+        if constexpr (W > 0) {
+          const auto kernel = cluster_batch_kernel<D, W>;
+          cudaFuncAttributes compiled{};
+          CULSM_CUDA_CHECK(cudaFuncGetAttributes(&compiled, kernel));
+          if (compiled.binaryVersion < 90) return;  // its body is empty below sm_90 (a PTX JIT build)
+          for (int blocks = kClusterMaxBlocks; blocks >= 1 && best.blocks == 0; --blocks) {
+            ClusterShape shape;
+            shape.blocks = blocks;
+            const int64_t per_block = (p.n + blocks - 1) / blocks;
+            shape.threads = static_cast<int>((per_block + 31) / 32 * 32);
+            if (p.n == 0 || shape.threads > kClusterMaxThreads) break;  // fewer blocks hold less
+            shape.shared = 2 * static_cast<size_t>(D) * static_cast<size_t>(shape.threads) * sizeof(real);
+            shape.magic = static_cast<uint32_t>(((uint64_t(1) << 32) + shape.threads - 1) / shape.threads);
+            shape.stream = stream_;
+            CULSM_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1));
+            CULSM_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize,
+                                                  static_cast<int>(shape.shared)));
+            ClusterLaunch launch(shape);
+            int fits = 0;
+            if (cudaOccupancyMaxActiveClusters(&fits, kernel, &launch.config) != cudaSuccess) {
+              cudaGetLastError();  // a size the card refuses: try a smaller one
+              continue;
+            }
+            if (fits >= 1) best = shape;
+          }
+        }
+      });
+    });
+    return best;
+  }
+
   // One cooperative launch per batch; a cooperative launch must have every block resident. The
   // register-resident kernel where load() chose it (fits_resident); otherwise the strided one,
   // with the grid that fits, at most one block per kPersistentBlock particles.
@@ -810,6 +1015,12 @@ class CudaBackend final : public Backend {
   void launch_persistent(KernelData<D> p, int64_t nsteps) {
     const int64_t wanted = persistent_blocks_for(p.n);
     if constexpr (!Mixed && W > 0) {
+      if (cluster_.blocks > 0) {
+        int nsets = static_cast<int>(slots_.params.size());
+        ClusterLaunch launch(cluster_);
+        CULSM_CUDA_CHECK(cudaLaunchKernelEx(&launch.config, cluster_batch_kernel<D, W>, p, nsteps, nsets, cluster_.magic));
+        return;
+      }
       if (resident_) {
         int nsets = static_cast<int>(slots_.params.size());
         void* args[] = {&p, &nsteps, &nsets};
@@ -900,6 +1111,8 @@ class CudaBackend final : public Backend {
   bool persistent_ = false;   // fused batches as one cooperative kernel (StepChoice::persistent)
   bool resident_ = false;     // ... with the particles' state in registers (StepChoice::resident)
   bool cooperative_ = false;  // the device supports cooperative launches
+  bool clusters_ = false;     // ... and thread-block cluster launches (sm_90 and later)
+  ClusterShape cluster_;      // the cluster step's launch (StepChoice::cluster); blocks = 0: not run
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
