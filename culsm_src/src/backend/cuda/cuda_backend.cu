@@ -101,22 +101,16 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
 // The persistent batch for a scene the card holds at one particle per thread (float64, a compiled
 // width): each thread keeps its particle's position, velocity, slot words and type data in
 // registers for the whole batch and the parameter sets in shared memory, so a step reads only
-// the neighbours' positions and writes its own. After a barrier every other load of the strided
-// kernel goes back to L2, one dependent round trip after another; at 12k-47k particles those,
-// not bandwidth, are the step. Steps are ordered by grid.sync() (a point-to-point ordering among
-// neighbouring blocks was slower at 12k and 47k: bench/RESULTS.md, eleventh session). Same
-// arithmetic in the same order as fused_batch_body (finish_component, sum_slot_forces), so the
-// same bits.
-template <int D, int W>
-__global__ void __launch_bounds__(kPersistentBlock)
-    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
-  namespace cg = cooperative_groups;
-  const cg::grid_group grid = cg::this_grid();
-  __shared__ SlotParams table[kSlotTypeMask + 1];
-  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
-  const uint32_t ui = blockIdx.x * blockDim.x + threadIdx.x;
-  const bool mine = ui < p.n;
-  const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
+// the neighbours' positions and writes its own. Same arithmetic in the same order as
+// fused_batch_body (finish_component, sum_slot_forces), so the same bits. Two kernels run it,
+// differing in how positions travel between steps (`Exchange`) and in the barrier between steps:
+//   bind(slot, j)       slot's neighbour is particle j (once per batch);
+//   publish(c, x)       this particle's component c into the buffer the next step reads;
+//   read(slot, c, w)    the neighbour's component c in the buffer this step reads (w: the word);
+//   flip()              the buffer written becomes the one read.
+template <int D, int W, class Exchange, class Barrier>
+__device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, const SlotParams* table, bool mine, int32_t i,
+                               Exchange& ex, Barrier barrier) {
   const int32_t n = static_cast<int32_t>(p.n);
   real x[D], v[D], f[D], h = 0, vfix[D];
   int32_t mask = 0, w[W];
@@ -125,31 +119,27 @@ __global__ void __launch_bounds__(kPersistentBlock)
     h = p.half_dt_over_m[t];
     mask = p.fixed_mask[t];
     CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) w[slot] = p.word[slot * n + i];
+    for (int slot = 0; slot < W; ++slot) {
+      w[slot] = p.word[slot * n + i];
+      ex.bind(slot, i + (w[slot] >> kSlotOffsetShift));  // slot_neighbour
+    }
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) {
       vfix[c] = p.v_fixed[3 * t + c];
       x[c] = p.x[c][i];
       v[c] = p.v[c][i];
       initial_integrate(x[c], v[c], p.f[c][i], h, p.dt, (mask >> c) & 1u, vfix[c]);  // initial_body
-      p.x[c][i] = x[c];
+      ex.publish(c, x[c]);
     }
   }
-  real* cur[D];  // positions read this step (home first), and the buffer the step writes
-  real* next[D];
-  CULSM_UNROLL
-  for (int c = 0; c < D; ++c) {
-    cur[c] = p.x[c];
-    next[c] = p.xn[c];
-  }
-  // One evaluation of particle i's springs from the positions in cur; broken flags stay in w.
+  ex.flip();
+  // One evaluation of particle i's springs from the positions read this step; broken flags stay in w.
   const auto force = [&](real out[D]) {
     real d[W][D];
     CULSM_UNROLL
     for (int slot = 0; slot < W; ++slot) {
-      const int32_t j = i + (w[slot] >> kSlotOffsetShift);
       CULSM_UNROLL
-      for (int c = 0; c < D; ++c) d[slot][c] = cur[c][j] - x[c];
+      for (int c = 0; c < D; ++c) d[slot][c] = ex.read(slot, c, w[slot]) - x[c];
     }
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) out[c] = 0;
@@ -159,20 +149,19 @@ __global__ void __launch_bounds__(kPersistentBlock)
       if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
   };
   for (int64_t s = 0; s + 1 < nsteps; ++s) {
-    grid.sync();  // the previous phase's positions are written (and, first, the table filled)
+    barrier();  // the previous phase's positions are written (and, first, the table filled)
     if (mine) {
       real fs[D];
       force(fs);
       CULSM_UNROLL
       for (int c = 0; c < D; ++c) {
         finish_component<StepEnd::fused_next_initial>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
-        next[c][i] = x[c];
+        ex.publish(c, x[c]);
       }
     }
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) swap_pointers(cur[c], next[c]);
+    ex.flip();
   }
-  grid.sync();
+  barrier();
   if (mine) {
     real fs[D];
     force(fs);
@@ -180,7 +169,7 @@ __global__ void __launch_bounds__(kPersistentBlock)
     for (int c = 0; c < D; ++c)
       f[c] = finish_component<StepEnd::final_only>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
   }
-  grid.sync();  // the last step's neighbour reads are done: x may go home
+  barrier();  // the last step's neighbour reads are done: x may go home
   if (mine) {
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) {
@@ -191,24 +180,63 @@ __global__ void __launch_bounds__(kPersistentBlock)
     CULSM_UNROLL
     for (int slot = 0; slot < W; ++slot) p.word[slot * n + i] = w[slot];
   }
-  grid.sync();
+  barrier();  // every slot word is stored before the springs' codes follow them
   const int64_t stride = static_cast<int64_t>(gridDim.x) * blockDim.x;
-  for (int64_t k = ui; k < p.m; k += stride) sync_code_body(p, k);
+  for (int64_t k = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x; k < p.m; k += stride)
+    sync_code_body(p, k);
+}
+
+// Positions through global memory: the two buffers p.x and p.xn, read at j = i + the word's offset.
+template <int D, int W>
+struct GlobalExchange {
+  real* cur[D];
+  real* next[D];
+  int32_t i;
+  __device__ GlobalExchange(const KernelData<D>& p, int32_t self) : i(self) {
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) {
+      cur[c] = p.xn[c];  // flipped once before the first read: the initial drift goes to p.x
+      next[c] = p.x[c];
+    }
+  }
+  __device__ void bind(int, int32_t) {}
+  __device__ void publish(int c, real x) { next[c][i] = x; }
+  __device__ real read(int, int c, int32_t w) const { return cur[c][i + (w >> kSlotOffsetShift)]; }
+  __device__ void flip() {
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) swap_pointers(cur[c], next[c]);
+  }
+};
+
+// The resident step: steps ordered by grid.sync(). After that barrier every other load of the
+// strided kernel goes back to L2, one dependent round trip after another; at 12k-47k particles
+// those, not bandwidth, are the step. (A point-to-point ordering among neighbouring blocks was
+// slower at 12k and 47k: bench/RESULTS.md, eleventh session.)
+template <int D, int W>
+__global__ void __launch_bounds__(kPersistentBlock)
+    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
+  namespace cg = cooperative_groups;
+  const cg::grid_group grid = cg::this_grid();
+  __shared__ SlotParams table[kSlotTypeMask + 1];
+  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
+  const uint32_t ui = blockIdx.x * blockDim.x + threadIdx.x;
+  const bool mine = ui < p.n;
+  const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
+  GlobalExchange<D, W> ex(p, i);
+  resident_batch<D, W>(p, nsteps, table, mine, i, ex, [&grid] { grid.sync(); });
 }
 
 // The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
-// scene in one thread-block cluster, one particle per thread. After grid.sync() every
-// neighbour load of the resident step goes to L2 (the barrier's acquire invalidates L1), and
-// barrier, stores and loads chain a few L2 round trips per step whatever the scene's size. Here
-// the positions live, double-buffered, in the shared memory of the block that owns them, a
-// neighbour's position is read from its owner's shared memory through distributed shared
-// memory, and steps are ordered by the cluster's hardware barrier. The price: at most
+// scene in one thread-block cluster, one particle per thread. The positions live,
+// double-buffered, in the shared memory of the block that owns them; a neighbour's position is
+// read from its owner's shared memory through distributed shared memory, and steps are ordered
+// by the cluster's hardware barrier, so a step makes no round trip to L2. The price: at most
 // kClusterMaxBlocks SMs do the arithmetic. Block b owns particles [b * chunk, (b + 1) * chunk)
 // (chunk = blockDim.x); `magic` = ceil(2^32 / chunk) gives a neighbour's block as one __umulhi
-// (exact for j * chunk < 2^32, here at most 2^14 * 2^10). Same arithmetic in the same order as
-// resident_batch_kernel, so the same bits. 768 threads leave 80 registers per thread (2D, 6
-// slots: 24 bytes of spill; 1024 threads, 64 registers: 156 bytes), so the step holds up to
-// 16 x 768 = 12,288 particles: the paper's 12,046-particle example, not its 47k composite.
+// (exact for j * chunk < 2^32, here below 2^14 * 2^10). 768 threads leave 80 registers per
+// thread (2D, 6 slots: 24 bytes of spill; 1024 threads, 64 registers: 156 bytes), so the step
+// holds up to 16 x 768 = 12,288 particles: the paper's 12,046-particle example, not its 47k
+// composite.
 constexpr int kClusterMaxThreads = 768;
 constexpr int kClusterMaxBlocks = 16;  // the non-portable cluster size of sm_90 (8 is portable)
 
@@ -230,93 +258,44 @@ __device__ real load_cluster(uint32_t address) {
   return out;
 }
 
+// Positions through the cluster's shared memory: `pos` is [buffer][component][local particle],
+// 2 x D x chunk reals in each block.
+template <int D, int W>
+struct ClusterExchange {
+  real* pos;
+  uint32_t chunk, l, magic;
+  uint32_t cur = D * chunk, next = 0;  // buffer offsets; flipped once before the first read
+  uint32_t nb[W];                      // each slot's neighbour in buffer 0 of its owner (shared::cluster)
+  __device__ void bind(int slot, int32_t j) {
+    const uint32_t owner = __umulhi(static_cast<uint32_t>(j), magic);
+    nb[slot] = cluster_address(pos + (static_cast<uint32_t>(j) - owner * chunk), owner);
+  }
+  __device__ void publish(int c, real x) { pos[next + c * chunk + l] = x; }
+  __device__ real read(int slot, int c, int32_t) const {
+    return load_cluster(nb[slot] + (cur + c * chunk) * static_cast<uint32_t>(sizeof(real)));
+  }
+  __device__ void flip() {
+    next = cur;
+    cur = D * chunk - cur;
+  }
+};
+
 template <int D, int W>
 __global__ void __launch_bounds__(kClusterMaxThreads, 1)
     cluster_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets, uint32_t magic) {
 #if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 900
   namespace cg = cooperative_groups;
   const cg::cluster_group cluster = cg::this_cluster();
-  extern __shared__ real pos[];  // [buffer][component][local particle]: 2 x D x chunk
+  extern __shared__ real pos[];
   __shared__ SlotParams table[kSlotTypeMask + 1];
   for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
-  const uint32_t chunk = blockDim.x, l = threadIdx.x;
-  const uint32_t ui = cluster.block_rank() * chunk + l;
+  const uint32_t ui = blockIdx.x * blockDim.x + threadIdx.x;  // the grid is the one cluster
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
-  const int32_t n = static_cast<int32_t>(p.n);
-  real x[D], v[D], f[D], h = 0, vfix[D];
-  int32_t mask = 0, w[W];
-  uint32_t nb[W];  // each slot's neighbour in buffer 0 of its owner's shared memory (shared::cluster)
-  if (mine) {
-    const int32_t t = p.type[i];
-    h = p.half_dt_over_m[t];
-    mask = p.fixed_mask[t];
-    CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) {
-      w[slot] = p.word[slot * n + i];
-      const uint32_t j = static_cast<uint32_t>(i + (w[slot] >> kSlotOffsetShift));  // slot_neighbour
-      const uint32_t owner = __umulhi(j, magic);
-      nb[slot] = cluster_address(pos + (j - owner * chunk), owner);
-    }
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) {
-      vfix[c] = p.v_fixed[3 * t + c];
-      x[c] = p.x[c][i];
-      v[c] = p.v[c][i];
-      initial_integrate(x[c], v[c], p.f[c][i], h, p.dt, (mask >> c) & 1u, vfix[c]);  // initial_body
-      pos[c * chunk + l] = x[c];
-    }
-  }
-  uint32_t cur = 0;  // offset of the buffer read this step: 0 or D * chunk
-  const auto force = [&](real out[D]) {
-    real d[W][D];
-    CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) {
-      CULSM_UNROLL
-      for (int c = 0; c < D; ++c) d[slot][c] = load_cluster(nb[slot] + (cur + c * chunk) * sizeof(real)) - x[c];
-    }
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) out[c] = 0;
-    const uint32_t breaks = sum_slot_forces<D, W>(w, d, table, out);
-    CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot)
-      if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
-  };
-  for (int64_t s = 0; s + 1 < nsteps; ++s) {
-    // Every block runs (a block's shared memory is reachable only then) and the previous
-    // phase's positions are written (first: the table and buffer 0).
-    cluster.sync();
-    const uint32_t next = D * chunk - cur;
-    if (mine) {
-      real fs[D];
-      force(fs);
-      CULSM_UNROLL
-      for (int c = 0; c < D; ++c) {
-        finish_component<StepEnd::fused_next_initial>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
-        pos[next + c * chunk + l] = x[c];
-      }
-    }
-    cur = next;
-  }
-  cluster.sync();
-  if (mine) {
-    real fs[D];
-    force(fs);
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) {
-      f[c] = finish_component<StepEnd::final_only>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
-      p.x[c][i] = x[c];
-      p.v[c][i] = v[c];
-      p.f[c][i] = f[c];
-    }
-    CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) p.word[slot * n + i] = w[slot];
-  }
-  // No block leaves while another may still read its shared memory, and every slot word is
-  // stored (release and acquire at cluster scope) before the springs' codes follow them.
-  cluster.sync();
-  const int64_t stride = static_cast<int64_t>(cluster.num_blocks()) * chunk;
-  for (int64_t k = ui; k < p.m; k += stride) sync_code_body(p, k);
+  ClusterExchange<D, W> ex{pos, blockDim.x, threadIdx.x, magic};
+  // The first barrier also waits for every block to run: its shared memory is reachable only
+  // then; the third and fourth keep each block's until the others' last reads are done.
+  resident_batch<D, W>(p, nsteps, table, mine, i, ex, [&cluster] { cluster.sync(); });
 #endif
 }
 
