@@ -6,18 +6,22 @@
 #   $OUT holds at most 8 files (the device tool's limit: summary.txt, commit.txt and the parts'
 #   logs); build logs and specimens go under TMPDIR (/tmp).
 #   Settings narrow the call (an empty list skips its part):
-#   TESTS=0 skips the tests (a benchmark-only call); TESTS=gpu runs only the GPU tests (GPU_TESTS, a gtest filter).
-#   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent resident" the throughput sweep.
-#   CADENCE=0 skips the paper cadence; CADENCE_N its particles (47000); CADENCE_STEPS its step variants, CADENCE_SPLIT its split runs
-#   (nodump nooutput setup setup:cpu bonded bonded-setup bonded-setup:cpu); REPEATS=N runs them all N times.
-#   ENSEMBLE=0 skips the ensemble; PROFILE=0 skips Nsight Compute; MIXED_ERROR="47000:20000" the
-#   sizes:steps of the mixed-precision error check; FIG7=DIR times the Fig. 7 composites
-#   (bench/fig7_scenes.py writes DIR; carry it along).
+#   TESTS=0 skips the tests (a benchmark-only call); TESTS=gpu runs only the GPU tests
+#     (GPU_TESTS, a gtest filter).
+#   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent resident": the
+#     throughput sweep.
+#   CADENCE=0 skips the paper cadence; CADENCE_N its particles (47000); CADENCE_STEPS its step
+#     variants, CADENCE_SPLIT its split runs (nodump nooutput setup setup:cpu bonded bonded-setup
+#     bonded-setup:cpu); REPEATS=N runs them all N times.
+#   LATENCY=0 skips the step's latency links; ENSEMBLE=0 skips the ensemble; PROFILE=0 skips
+#     Nsight Compute; MIXED_ERROR="47000:20000" the sizes:steps of the mixed-precision error
+#     check; FIG7=DIR times the Fig. 7 composites (bench/fig7_scenes.py writes DIR; carry it).
 #   Other builds, timed against this tree's in the same call; each NAME adds the variants `NAME`
-#   (its fused step) and `NAME-STEP` (its --step STEP, e.g. base-resident) to VARIANTS and CADENCE_STEPS:
+#   (its fused step) and `NAME-STEP` (its --step STEP, e.g. base-resident) to VARIANTS and
+#   CADENCE_STEPS:
 #   BASE=DIR builds the source tree DIR (e.g. an earlier commit's `git archive`) as NAME `base`;
-#   FLAGS_NAME="..." builds this tree with those CUDA flags (e.g. FLAGS_mb4=-DCULSM_FUSED_MIN_BLOCKS=4)
-#   and runs its GPU tests after this build's.
+#   FLAGS_NAME="..." builds this tree with those CUDA flags (e.g.
+#     FLAGS_mb4=-DCULSM_FUSED_MIN_BLOCKS=4) and runs its GPU tests after this build's.
 set -uo pipefail
 OUT=${OUT:-/tmp/gpu-check}
 tmp=${TMPDIR:-/tmp}
@@ -211,6 +215,13 @@ if [ "${CADENCE:-1}" = 1 ]; then
       echo "cuda_startup process wall ($mode): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s" | tee -a "$OUT/end_to_end.txt"
     done
   done
+fi
+
+# A small scene's step, link by link (bench/gpu/step_latency.cu): barriers, exchanges, the
+# arithmetic's latency chain. Seconds; into end_to_end.txt, beside the runtime's fixed costs.
+if [ "${LATENCY:-1}" = 1 ]; then
+  echo "== step latency: barriers, exchanges, dependent chains (ns and SM cycles per iteration)" | tee -a "$OUT/end_to_end.txt"
+  build-gpu/bin/culsm_step_latency | tee -a "$OUT/end_to_end.txt"
 fi
 
 if [ "${ENSEMBLE:-256}" != 0 ]; then

@@ -26,7 +26,7 @@ FAKE_CMAKE = r"""#!/usr/bin/env bash
 echo "$*" >>"$FAKE_LOG.cmake"
 if [ "$1" = --build ]; then
   mkdir -p "$2/bin" "$2/tests/culsm"
-  for b in culsm culsm_cuda_startup culsm_paper_scheme; do
+  for b in culsm culsm_cuda_startup culsm_paper_scheme culsm_step_latency; do
     printf '#!/usr/bin/env bash\nexec "%s" "%s" "$0" "$@"\n' "$FAKE_DIR/engine" "$b" >"$2/bin/$b"
     chmod +x "$2/bin/$b"
   done
@@ -43,6 +43,7 @@ role=$1 self=$2; shift 2
 echo "$self $*" >>"$FAKE_LOG.calls"
 case $role in
   culsm_cuda_startup) echo "cuda start-up (fake)"; exit 0 ;;
+  culsm_step_latency) echo "cluster.sync, 16 blocks x 768 threads (fake)"; exit 0 ;;
   culsm_paper_scheme) echo "Loop time of 1 s on fake for 10 steps with 10 particles: 100 particle-steps/s"; exit 0 ;;
 esac
 args=()
@@ -136,6 +137,7 @@ def test_variants_of_other_builds_run_their_binary_and_step(tree: tuple[Path, di
     end_to_end = (out / "end_to_end.txt").read_text()
     assert end_to_end.count("paper cadence wall (pb256-resident)") == 2
     assert end_to_end.count("paper cadence wall (cpu auto, setup)") == 2
+    assert "cluster.sync, 16 blocks x 768 threads (fake)" in end_to_end  # the step's latency links
     assert len(list(out.iterdir())) <= OUT_FILE_LIMIT
 
 

@@ -1,0 +1,217 @@
+// Where a small scene's step time goes: the latency of each link of one resident or cluster step,
+// measured alone on this card, so that the ~3 us floor of every step design at 3k-47k particles
+// (bench/RESULTS.md) can be split into barrier, exchange and arithmetic.
+//   usage: culsm_step_latency     (one line per measurement: ns per iteration, from CUDA events
+//   over many iterations, and SM cycles per iteration from clock64() in one thread, whose ratio
+//   is the clock the card ran at)
+//   - cluster.sync() alone, clusters of 1-16 blocks (the cluster step's barrier);
+//   - cluster exchange: 6 distributed-shared-memory loads from the next block, a store, the
+//     barrier (the cluster step without its arithmetic);
+//   - grid.sync() alone, the resident step's grids at 3k, 12k and 47k particles;
+//   - dependent load chains: shared memory, another block's shared memory, L2 (a step's loads);
+//   - one spring's force factor (square root and division in float64, --fmad=false as in the
+//     engine) as a dependent chain: the arithmetic's latency, which no occupancy hides.
+#include <cooperative_groups.h>
+#include <cuda_runtime.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+
+#include "physics/spring_law.hpp"
+
+namespace cg = cooperative_groups;
+using culsm::real;
+
+namespace {
+
+void check(cudaError_t err, const char* what) {
+  if (err == cudaSuccess) return;
+  std::fprintf(stderr, "culsm_step_latency: %s: %s\n", what, cudaGetErrorString(err));
+  std::exit(1);
+}
+
+// Thread 0 of block 0 writes the SM cycles its loop took.
+__global__ void cluster_sync_kernel(int64_t iterations, long long* cycles) {
+  const cg::cluster_group cluster = cg::this_cluster();
+  cluster.sync();
+  const long long start = clock64();
+  for (int64_t k = 0; k < iterations; ++k) cluster.sync();
+  if (blockIdx.x == 0 && threadIdx.x == 0) *cycles = clock64() - start;
+}
+
+// The cluster step's exchange without its arithmetic: each thread reads 6 positions of the next
+// block's buffer through distributed shared memory, writes its own into the other buffer, and
+// the cluster waits.
+__global__ void cluster_exchange_kernel(int64_t iterations, long long* cycles, real* sink) {
+  const cg::cluster_group cluster = cg::this_cluster();
+  extern __shared__ real buffer[];  // 2 x blockDim.x
+  const unsigned t = threadIdx.x, n = blockDim.x;
+  buffer[t] = t;
+  buffer[n + t] = 0;
+  cluster.sync();
+  real* other = cluster.map_shared_rank(buffer, (cluster.block_rank() + 1) % cluster.num_blocks());
+  real acc = 0;
+  const long long start = clock64();
+  unsigned cur = 0;
+  for (int64_t k = 0; k < iterations; ++k) {
+    real sum = 0;
+#pragma unroll
+    for (int s = 0; s < 6; ++s) sum += *(volatile real*)&other[cur + (t + 37 * s) % n];
+    buffer[n - cur + t] = sum * real(0.5);
+    acc += sum;
+    cur = n - cur;
+    cluster.sync();
+  }
+  if (blockIdx.x == 0 && threadIdx.x == 0) *cycles = clock64() - start;
+  if (acc == real(-1)) *sink = acc;  // keeps the loads
+}
+
+__global__ void grid_sync_kernel(int64_t iterations, long long* cycles) {
+  const cg::grid_group grid = cg::this_grid();
+  grid.sync();
+  const long long start = clock64();
+  for (int64_t k = 0; k < iterations; ++k) grid.sync();
+  if (blockIdx.x == 0 && threadIdx.x == 0) *cycles = clock64() - start;
+}
+
+// Dependent loads, each address from the previous value. where: 0 this block's shared memory, 1
+// the next block's (distributed shared memory), 2 global memory through L2 (ld.global.cg).
+__global__ void chain_kernel(int where, const int* global_ring, int64_t iterations, long long* cycles, int* sink) {
+  const cg::cluster_group cluster = cg::this_cluster();
+  __shared__ int ring[1024];
+  for (int k = threadIdx.x; k < 1024; k += blockDim.x) ring[k] = (k + 97) % 1024;
+  cluster.sync();
+  if (blockIdx.x == 0 && threadIdx.x == 0) {
+    const int* remote = cluster.map_shared_rank(ring, 1);
+    int at = 0;
+    const long long start = clock64();
+    for (int64_t k = 0; k < iterations; ++k) {
+      if (where == 0) at = *(volatile int*)&ring[at];
+      else if (where == 1) at = *(volatile const int*)&remote[at];
+      else at = __ldcg(global_ring + at);
+    }
+    *cycles = clock64() - start;
+    *sink = at;
+  }
+  cluster.sync();  // the other block's shared memory stays until the chain is done
+}
+
+// One spring's force factor after another, each length from the previous factor.
+__global__ void spring_chain_kernel(int64_t iterations, long long* cycles, real* sink) {
+  real r2 = 1.0201;
+  const long long start = clock64();
+  for (int64_t k = 0; k < iterations; ++k) r2 = real(1.0201) + real(1e-3) * culsm::spring_force_factor(1.0, 1.0, 1.21, r2);
+  *cycles = clock64() - start;
+  *sink = r2;
+}
+
+struct Timer {
+  cudaEvent_t a{}, b{};
+  Timer() {
+    check(cudaEventCreate(&a), "cudaEventCreate");
+    check(cudaEventCreate(&b), "cudaEventCreate");
+  }
+  ~Timer() {
+    cudaEventDestroy(a);
+    cudaEventDestroy(b);
+  }
+};
+
+// Runs `launch` twice (the first warms up), prints ns and cycles per iteration.
+template <class Launch>
+void measure(const char* what, int64_t iterations, long long* cycles, Launch launch) {
+  Timer t;
+  launch();
+  check(cudaDeviceSynchronize(), what);
+  check(cudaEventRecord(t.a), "cudaEventRecord");
+  launch();
+  check(cudaEventRecord(t.b), "cudaEventRecord");
+  check(cudaEventSynchronize(t.b), what);
+  float ms = 0;
+  check(cudaEventElapsedTime(&ms, t.a, t.b), "cudaEventElapsedTime");
+  long long c = 0;
+  check(cudaMemcpy(&c, cycles, sizeof c, cudaMemcpyDeviceToHost), "cudaMemcpy");
+  const double ns = 1e6 * ms / static_cast<double>(iterations);
+  const double per = static_cast<double>(c) / static_cast<double>(iterations);
+  std::printf("%-58s %9.1f ns %9.0f cycles  (%.2f GHz)\n", what, ns, per, per / ns);
+}
+
+void launch_cluster(const void* kernel, int blocks, int threads, size_t shared, void** args) {
+  cudaLaunchConfig_t config{};
+  cudaLaunchAttribute attribute{};
+  attribute.id = cudaLaunchAttributeClusterDimension;
+  attribute.val.clusterDim.x = static_cast<unsigned>(blocks);
+  attribute.val.clusterDim.y = attribute.val.clusterDim.z = 1;
+  config.gridDim = dim3(static_cast<unsigned>(blocks));
+  config.blockDim = dim3(static_cast<unsigned>(threads));
+  config.dynamicSmemBytes = shared;
+  config.attrs = &attribute;
+  config.numAttrs = 1;
+  check(cudaLaunchKernelExC(&config, kernel, args), "cudaLaunchKernelExC");
+}
+
+}  // namespace
+
+int main() {
+  cudaDeviceProp prop{};
+  check(cudaGetDeviceProperties(&prop, 0), "cudaGetDeviceProperties");
+  std::printf("%s, %d SMs\n", prop.name, prop.multiProcessorCount);
+  long long* cycles = nullptr;
+  real* rsink = nullptr;
+  int *isink = nullptr, *ring = nullptr;
+  check(cudaMalloc(&cycles, sizeof *cycles), "cudaMalloc");
+  check(cudaMalloc(&rsink, sizeof *rsink), "cudaMalloc");
+  check(cudaMalloc(&isink, sizeof *isink), "cudaMalloc");
+  check(cudaMalloc(&ring, (1 << 20) * sizeof(int)), "cudaMalloc");
+  {  // a ring of 1M ints (4 MiB, in L2), stride 4099 ints: each load a new line
+    int* host = new int[1 << 20];
+    for (int k = 0; k < (1 << 20); ++k) host[k] = (k + 4099) % (1 << 20);
+    check(cudaMemcpy(ring, host, (1 << 20) * sizeof(int), cudaMemcpyHostToDevice), "cudaMemcpy");
+    delete[] host;
+  }
+  for (const void* k : {reinterpret_cast<const void*>(cluster_sync_kernel),
+                        reinterpret_cast<const void*>(cluster_exchange_kernel)})
+    check(cudaFuncSetAttribute(k, cudaFuncAttributeNonPortableClusterSizeAllowed, 1), "cudaFuncSetAttribute");
+
+  int64_t iterations = 100000;
+  char what[96];
+  for (const int threads : {192, 768})
+    for (const int blocks : {1, 2, 4, 8, 16}) {
+      void* args[] = {&iterations, &cycles};
+      std::snprintf(what, sizeof what, "cluster.sync, %d blocks x %d threads", blocks, threads);
+      measure(what, iterations, cycles, [&] {
+        launch_cluster(reinterpret_cast<const void*>(cluster_sync_kernel), blocks, threads, 0, args);
+      });
+    }
+  for (const int threads : {192, 768}) {
+    void* args[] = {&iterations, &cycles, &rsink};
+    std::snprintf(what, sizeof what, "cluster exchange (6 remote loads, store, sync), 16 x %d", threads);
+    measure(what, iterations, cycles, [&] {
+      launch_cluster(reinterpret_cast<const void*>(cluster_exchange_kernel), 16, threads, 2 * threads * sizeof(real),
+                     args);
+    });
+  }
+  int64_t grid_iterations = 20000;
+  for (const int blocks : {24, 94, 368}) {  // the resident step's grids at 3k, 12k, 47k (128 threads)
+    void* args[] = {&grid_iterations, &cycles};
+    std::snprintf(what, sizeof what, "grid.sync, %d blocks x 128 threads", blocks);
+    measure(what, grid_iterations, cycles, [&] {
+      check(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(grid_sync_kernel), blocks, 128, args),
+            "cudaLaunchCooperativeKernel");
+    });
+  }
+  const char* chains[] = {"dependent load chain: shared memory", "dependent load chain: another block's shared memory",
+                          "dependent load chain: L2 (ld.global.cg)"};
+  for (int where = 0; where < 3; ++where) {
+    void* args[] = {&where, &ring, &iterations, &cycles, &isink};
+    measure(chains[where], iterations, cycles, [&] {
+      launch_cluster(reinterpret_cast<const void*>(chain_kernel), 2, 32, 0, args);
+    });
+  }
+  measure("dependent chain: one spring's force factor (sqrt, divide)", iterations, cycles, [&] {
+    spring_chain_kernel<<<1, 1>>>(iterations, cycles, rsink);
+  });
+  check(cudaGetLastError(), "launch");
+  return 0;
+}
