@@ -10,7 +10,9 @@
 //   - grid.sync() alone, the resident step's grids at 3k, 12k and 47k particles;
 //   - dependent load chains: shared memory, another block's shared memory, L2 (a step's loads);
 //   - one spring's force factor (square root and division in float64, --fmad=false as in the
-//     engine) as a dependent chain: the arithmetic's latency, which no occupancy hides.
+//     engine) as a dependent chain, six independent ones (a particle's slots), and one
+//     particle's whole step of arithmetic: the latency that no occupancy hides where a scene
+//     has one particle per thread and a few warps per SM.
 #include <cooperative_groups.h>
 #include <cuda_runtime.h>
 
@@ -18,6 +20,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "backend/kernel_data.hpp"
 #include "physics/spring_law.hpp"
 
 namespace cg = cooperative_groups;
@@ -41,16 +44,16 @@ __global__ void cluster_sync_kernel(int64_t iterations, long long* cycles) {
 }
 
 // The cluster step's exchange without its arithmetic: each thread reads 6 positions of the next
-// block's buffer through distributed shared memory, writes its own into the other buffer, and
-// the cluster waits.
-__global__ void cluster_exchange_kernel(int64_t iterations, long long* cycles, real* sink) {
+// block's buffer through distributed shared memory (remote = 1; 0: its own block's, plain
+// shared loads), writes its own into the other buffer, and the cluster waits.
+__global__ void cluster_exchange_kernel(int64_t iterations, long long* cycles, real* sink, int remote) {
   const cg::cluster_group cluster = cg::this_cluster();
   extern __shared__ real buffer[];  // 2 x blockDim.x
   const unsigned t = threadIdx.x, n = blockDim.x;
   buffer[t] = t;
   buffer[n + t] = 0;
   cluster.sync();
-  real* other = cluster.map_shared_rank(buffer, (cluster.block_rank() + 1) % cluster.num_blocks());
+  real* other = remote ? cluster.map_shared_rank(buffer, (cluster.block_rank() + 1) % cluster.num_blocks()) : buffer;
   real acc = 0;
   const long long start = clock64();
   unsigned cur = 0;
@@ -76,19 +79,20 @@ __global__ void grid_sync_kernel(int64_t iterations, long long* cycles) {
 }
 
 // Dependent loads, each address from the previous value. where: 0 this block's shared memory, 1
-// the next block's (distributed shared memory), 2 global memory through L2 (ld.global.cg).
+// the next block's (distributed shared memory), 2 global memory through L2 (ld.global.cg), 3
+// this block's shared memory through its distributed shared memory address (mapa to its own rank).
 __global__ void chain_kernel(int where, const int* global_ring, int64_t iterations, long long* cycles, int* sink) {
   const cg::cluster_group cluster = cg::this_cluster();
   __shared__ int ring[1024];
   for (int k = threadIdx.x; k < 1024; k += blockDim.x) ring[k] = (k + 97) % 1024;
   cluster.sync();
   if (blockIdx.x == 0 && threadIdx.x == 0) {
-    const int* remote = cluster.map_shared_rank(ring, 1);
+    const int* remote = cluster.map_shared_rank(ring, where == 3 ? 0 : 1);
     int at = 0;
     const long long start = clock64();
     for (int64_t k = 0; k < iterations; ++k) {
       if (where == 0) at = *(volatile int*)&ring[at];
-      else if (where == 1) at = *(volatile const int*)&remote[at];
+      else if (where == 1 || where == 3) at = *(volatile const int*)&remote[at];
       else at = __ldcg(global_ring + at);
     }
     *cycles = clock64() - start;
@@ -104,6 +108,54 @@ __global__ void spring_chain_kernel(int64_t iterations, long long* cycles, real*
   for (int64_t k = 0; k < iterations; ++k) r2 = real(1.0201) + real(1e-3) * culsm::spring_force_factor(1.0, 1.0, 1.21, r2);
   *cycles = clock64() - start;
   *sink = r2;
+}
+
+// Six independent spring chains per iteration, as a particle's six slots: as long as one chain
+// when the compiler interleaves them, six times as long when each division's and square root's
+// slow-path branch keeps it from doing so.
+__global__ void spring_ilp_kernel(int64_t iterations, long long* cycles, real* sink) {
+  real r2[6];
+  for (int s = 0; s < 6; ++s) r2[s] = 1.0201 + 1e-4 * s;
+  const long long start = clock64();
+  for (int64_t k = 0; k < iterations; ++k) {
+#pragma unroll
+    for (int s = 0; s < 6; ++s) r2[s] = real(1.0201) + real(1e-3) * culsm::spring_force_factor(1.0, 1.0, 1.21, r2[s]);
+  }
+  *cycles = clock64() - start;
+  real sum = 0;
+  for (int s = 0; s < 6; ++s) sum += r2[s];
+  *sink = sum;
+}
+
+// One particle's whole step of arithmetic in 2D with 6 slots (sum_slot_forces, finish_component:
+// the resident and cluster steps' body) as a dependent chain, the neighbours held still: the
+// latency a step pays after its loads and before its store, however many particles run.
+__global__ void particle_chain_kernel(int64_t iterations, long long* cycles, real* sink) {
+  __shared__ culsm::SlotParams table[1];
+  table[0] = culsm::SlotParams{1.0, 1.0, 1.21, 0.0};
+  __syncthreads();
+  const real angle[6][2] = {{1, 0}, {0.5, 0.8660254}, {-0.5, 0.8660254}, {-1, 0}, {-0.5, -0.8660254}, {0.5, -0.8660254}};
+  real nbx[6][2];
+  int32_t w[6];
+  for (int s = 0; s < 6; ++s) {
+    w[s] = 0;
+    for (int c = 0; c < 2; ++c) nbx[s][c] = 1.004 * angle[s][c];
+  }
+  real x[2] = {1e-3, -2e-3}, v[2] = {0, 0};
+  const long long start = clock64();
+  for (int64_t k = 0; k < iterations; ++k) {
+    real d[6][2], out[2] = {0, 0};
+#pragma unroll
+    for (int s = 0; s < 6; ++s)
+#pragma unroll
+      for (int c = 0; c < 2; ++c) d[s][c] = nbx[s][c] - x[c];
+    culsm::sum_slot_forces<2, 6>(w, d, table, out);
+#pragma unroll
+    for (int c = 0; c < 2; ++c)
+      culsm::finish_component<culsm::StepEnd::fused_next_initial>(x[c], v[c], out[c], 0.01, 0.05, 0.1, false, 0.0);
+  }
+  *cycles = clock64() - start;
+  *sink = x[0] + x[1];
 }
 
 struct Timer {
@@ -184,9 +236,11 @@ int main() {
         launch_cluster(reinterpret_cast<const void*>(cluster_sync_kernel), blocks, threads, 0, args);
       });
     }
+  for (int remote = 1; remote >= 0; --remote)
   for (const int threads : {192, 768}) {
-    void* args[] = {&iterations, &cycles, &rsink};
-    std::snprintf(what, sizeof what, "cluster exchange (6 remote loads, store, sync), 16 x %d", threads);
+    void* args[] = {&iterations, &cycles, &rsink, &remote};
+    std::snprintf(what, sizeof what, "cluster exchange (6 %s loads, store, sync), 16 x %d", remote ? "remote" : "local",
+                  threads);
     measure(what, iterations, cycles, [&] {
       launch_cluster(reinterpret_cast<const void*>(cluster_exchange_kernel), 16, threads, 2 * threads * sizeof(real),
                      args);
@@ -202,8 +256,9 @@ int main() {
     });
   }
   const char* chains[] = {"dependent load chain: shared memory", "dependent load chain: another block's shared memory",
-                          "dependent load chain: L2 (ld.global.cg)"};
-  for (int where = 0; where < 3; ++where) {
+                          "dependent load chain: L2 (ld.global.cg)",
+                          "dependent load chain: own shared memory via its cluster address"};
+  for (int where = 0; where < 4; ++where) {
     void* args[] = {&where, &ring, &iterations, &cycles, &isink};
     measure(chains[where], iterations, cycles, [&] {
       launch_cluster(reinterpret_cast<const void*>(chain_kernel), 2, 32, 0, args);
@@ -211,6 +266,12 @@ int main() {
   }
   measure("dependent chain: one spring's force factor (sqrt, divide)", iterations, cycles, [&] {
     spring_chain_kernel<<<1, 1>>>(iterations, cycles, rsink);
+  });
+  measure("six independent spring chains (a particle's slots)", iterations, cycles, [&] {
+    spring_ilp_kernel<<<1, 1>>>(iterations, cycles, rsink);
+  });
+  measure("one particle's step arithmetic, 2D, 6 slots (dependent)", iterations, cycles, [&] {
+    particle_chain_kernel<<<1, 1>>>(iterations, cycles, rsink);
   });
   check(cudaGetLastError(), "launch");
   return 0;
