@@ -377,37 +377,21 @@ __device__ real load_cluster(uint32_t address) {
   return out;
 }
 
-// Neighbours in the block's own shared memory read with plain shared loads, the others through
-// distributed shared memory (-DCULSM_CLUSTER_LOCAL_LOADS=1; timed in bench/RESULTS.md, twelfth
-// session). An own-block slot keeps its shared::cta address with bit 0 set (reals are 8-aligned).
-#ifndef CULSM_CLUSTER_LOCAL_LOADS
-#define CULSM_CLUSTER_LOCAL_LOADS 0
-#endif
-__device__ real load_shared(uint32_t address) {
-  real out;
-  asm volatile("ld.shared.f64 %0, [%1];" : "=d"(out) : "r"(address) : "memory");
-  return out;
-}
-
 // Positions through the cluster's shared memory: `pos` is [buffer][component][local particle],
 // 2 x D x chunk reals in each block.
 template <int D, int W>
 struct ClusterExchange {
   real* pos;
-  uint32_t chunk, l, magic, rank;
+  uint32_t chunk, l, magic;
   uint32_t cur = D * chunk, next = 0;  // buffer offsets; flipped once before the first read
   uint32_t nb[W];                      // each slot's neighbour in buffer 0 of its owner (shared::cluster)
   __device__ void bind(int slot, int32_t j) {
     const uint32_t owner = __umulhi(static_cast<uint32_t>(j), magic);
-    const real* at = pos + (static_cast<uint32_t>(j) - owner * chunk);
-    if (CULSM_CLUSTER_LOCAL_LOADS && owner == rank) nb[slot] = static_cast<uint32_t>(__cvta_generic_to_shared(at)) | 1u;
-    else nb[slot] = cluster_address(at, owner);
+    nb[slot] = cluster_address(pos + (static_cast<uint32_t>(j) - owner * chunk), owner);
   }
   __device__ void publish(int c, real x) { pos[next + c * chunk + l] = x; }
   __device__ real read(int slot, int c, int32_t) const {
-    const uint32_t offset = (cur + c * chunk) * static_cast<uint32_t>(sizeof(real));
-    if (CULSM_CLUSTER_LOCAL_LOADS && (nb[slot] & 1u)) return load_shared((nb[slot] & ~1u) + offset);
-    return load_cluster(nb[slot] + offset);
+    return load_cluster(nb[slot] + (cur + c * chunk) * static_cast<uint32_t>(sizeof(real)));
   }
   __device__ void flip() {
     next = cur;
@@ -427,7 +411,7 @@ __global__ void __launch_bounds__(kClusterMaxThreads, 1)
   const uint32_t ui = blockIdx.x * blockDim.x + threadIdx.x;  // the grid is the one cluster
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
-  ClusterExchange<D, W> ex{pos, blockDim.x, threadIdx.x, magic, blockIdx.x};
+  ClusterExchange<D, W> ex{pos, blockDim.x, threadIdx.x, magic};
   // The first barrier also waits for every block to run: its shared memory is reachable only
   // then; the third and fourth keep each block's until the others' last reads are done.
   resident_batch<D, W>(p, nsteps, table, mine, i, ex, [&cluster] { cluster.sync(); });
