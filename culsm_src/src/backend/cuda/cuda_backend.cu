@@ -226,125 +226,6 @@ __global__ void __launch_bounds__(kPersistentBlock)
   resident_batch<D, W>(p, nsteps, table, mine, i, ex, [&grid] { grid.sync(); });
 }
 
-// The resident step with G lanes per particle (-DCULSM_RESIDENT_SPLIT=1: resident runs this where
-// it fits, G = 8, 4 or 2, the most the card holds co-resident). At one particle per thread a
-// step waits for each of the particle's springs in turn (a square root and a division in
-// float64: 110 ns each, dependent, bench/RESULTS.md, twelfth session), and 12k-47k particles
-// leave an SM too few warps to hide that. Here lane q of a particle's group evaluates slots q,
-// q + G, ... (slot_factor, as sum_slot_forces does), the products reach every lane by shuffles
-// and are summed in slot order, and every lane runs the particle's finish_component on the same
-// values, so all hold its state and lane 0 writes it: the fused step's bits.
-template <int D, int W, int G>
-__global__ void __launch_bounds__(kPersistentBlock)
-    split_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
-  static_assert(32 % G == 0, "a particle's lanes lie in one warp");
-  constexpr int K = (W + G - 1) / G;  // slots per lane
-  namespace cg = cooperative_groups;
-  const cg::grid_group grid = cg::this_grid();
-  __shared__ SlotParams table[kSlotTypeMask + 1];
-  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
-  const uint32_t thread = blockIdx.x * blockDim.x + threadIdx.x;
-  const uint32_t ui = thread / G;
-  const int q = static_cast<int>(thread % G);
-  const bool mine = ui < p.n;  // a group's lanes agree; every lane takes part in the shuffles
-  const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
-  const int32_t n = static_cast<int32_t>(p.n);
-  real x[D] = {}, v[D] = {}, f[D] = {}, h = 0, vfix[D] = {};
-  int32_t mask = 0, w[K] = {};
-  if (mine) {
-    const int32_t t = p.type[i];
-    h = p.half_dt_over_m[t];
-    mask = p.fixed_mask[t];
-    CULSM_UNROLL
-    for (int k = 0; k < K; ++k)
-      if (q + k * G < W) w[k] = p.word[(q + k * G) * n + i];
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) {
-      vfix[c] = p.v_fixed[3 * t + c];
-      x[c] = p.x[c][i];
-      v[c] = p.v[c][i];
-      initial_integrate(x[c], v[c], p.f[c][i], h, p.dt, (mask >> c) & 1u, vfix[c]);  // initial_body
-    }
-  }
-  __syncwarp();  // the particle's lanes (one warp) have read p.x before lane 0 overwrites it
-  if (mine && q == 0) {
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) p.x[c][i] = x[c];
-  }
-  real* cur[D];
-  real* next[D];
-  CULSM_UNROLL
-  for (int c = 0; c < D; ++c) {
-    cur[c] = p.x[c];
-    next[c] = p.xn[c];
-  }
-  // The spring force on particle i from the positions in cur, in every lane; broken flags in w.
-  const auto force = [&](real out[D]) {
-    real prod[K][D] = {};
-    if (mine) {
-      CULSM_UNROLL
-      for (int k = 0; k < K; ++k) {
-        if (q + k * G >= W) continue;
-        const int32_t j = i + (w[k] >> kSlotOffsetShift);  // slot_neighbour
-        real d[D];
-        CULSM_UNROLL
-        for (int c = 0; c < D; ++c) d[c] = cur[c][j] - x[c];
-        bool broken = false;
-        const real fac = slot_factor<D>(w[k], d, table, broken);
-        if (broken) w[k] |= kSlotBroken;
-        CULSM_UNROLL
-        for (int c = 0; c < D; ++c) prod[k][c] = fac * d[c];
-      }
-    }
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) out[c] = 0;
-    CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) {  // sum_slot_forces' order
-      CULSM_UNROLL
-      for (int c = 0; c < D; ++c) out[c] += __shfl_sync(0xffffffffu, prod[slot / G][c], slot % G, G);
-    }
-  };
-  for (int64_t s = 0; s + 1 < nsteps; ++s) {
-    grid.sync();
-    real fs[D];
-    force(fs);
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) {
-      finish_component<StepEnd::fused_next_initial>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
-      if (mine && q == 0) next[c][i] = x[c];
-    }
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) swap_pointers(cur[c], next[c]);
-  }
-  grid.sync();
-  real fs[D];
-  force(fs);
-  CULSM_UNROLL
-  for (int c = 0; c < D; ++c)
-    f[c] = finish_component<StepEnd::final_only>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
-  grid.sync();  // the last step's neighbour reads are done: x may go home
-  if (mine) {
-    if (q == 0) {
-      CULSM_UNROLL
-      for (int c = 0; c < D; ++c) {
-        p.x[c][i] = x[c];
-        p.v[c][i] = v[c];
-        p.f[c][i] = f[c];
-      }
-    }
-    CULSM_UNROLL
-    for (int k = 0; k < K; ++k)
-      if (q + k * G < W) p.word[(q + k * G) * n + i] = w[k];
-  }
-  grid.sync();
-  const int64_t stride = static_cast<int64_t>(gridDim.x) * blockDim.x;
-  for (int64_t k = thread; k < p.m; k += stride) sync_code_body(p, k);
-}
-
-#ifndef CULSM_RESIDENT_SPLIT
-#define CULSM_RESIDENT_SPLIT 0
-#endif
-
 // The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
 // scene in one thread-block cluster, one particle per thread. The positions live,
 // double-buffered, in the shared memory of the block that owns them; a neighbour's position is
@@ -716,8 +597,7 @@ class CudaBackend final : public Backend {
   std::string memory_report() const override {
     const std::string shape = cluster_.blocks > 0 ? " (" + std::to_string(cluster_.blocks) + " blocks of " +
                                                         std::to_string(cluster_.threads) + " threads)"
-                              : split_lanes_ > 0 ? " (" + std::to_string(split_lanes_) + " lanes per particle)"
-                                                 : "";
+                                                  : "";
     return describe() + shape + ": " + gib(free_bytes_) + " of " + gib(total_bytes_) + " GiB free, the scene needs " +
            gib(needed_bytes_) + " GiB";
   }
@@ -739,7 +619,6 @@ class CudaBackend final : public Backend {
     resident_ = cluster_.blocks > 0 ||
                 (cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) && fits_resident());
     persistent_ = resident_ || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
-    split_lanes_ = resident_ && cluster_.blocks == 0 ? fit_split() : 0;
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -1068,39 +947,6 @@ class CudaBackend final : public Backend {
     return fits;
   }
 
-  // Lanes per particle of the split resident step (CULSM_RESIDENT_SPLIT): the most of 8, 4, 2
-  // whose grid the card holds co-resident; 0 where none (or the build runs one lane).
-  int fit_split() {
-    int lanes = 0;
-    dispatch([&](auto p) {
-      constexpr int D = decltype(p)::dim;
-      with_width(p.width, [&](auto width) {
-        constexpr int W = decltype(width)::value;
-        if constexpr (W > 0 && CULSM_RESIDENT_SPLIT != 0) {
-          for (const int g : {8, 4, 2}) {
-            if (lanes > 0) break;
-            with_lanes(g, [&](auto l) {
-              constexpr int G = decltype(l)::value;
-              const void* kernel = reinterpret_cast<const void*>(split_batch_kernel<D, W, G>);
-              const int64_t blocks = (p.n * G + kPersistentBlock - 1) / kPersistentBlock;
-              if (blocks <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_) lanes = G;
-            });
-          }
-        }
-      });
-    });
-    return lanes;
-  }
-
-  template <class Fn>
-  static void with_lanes(int lanes, Fn&& fn) {
-    switch (lanes) {
-      case 8: fn(std::integral_constant<int, 8>{}); break;
-      case 4: fn(std::integral_constant<int, 4>{}); break;
-      default: fn(std::integral_constant<int, 2>{}); break;
-    }
-  }
-
   // The cluster step's shape for the loaded scene: the most blocks (each one more SM of
   // arithmetic) of a cluster the card can schedule, at up to kClusterMaxThreads particles each;
   // blocks = 0 where none holds the scene (over 16 x 768 particles, no compiled width, small clusters).
@@ -1153,19 +999,6 @@ class CudaBackend final : public Backend {
         ClusterLaunch launch(cluster_);
         CULSM_CUDA_CHECK(cudaLaunchKernelEx(&launch.config, cluster_batch_kernel<D, W>, p, nsteps, nsets, cluster_.magic));
         return;
-      }
-      if constexpr (CULSM_RESIDENT_SPLIT != 0) {  // instantiated only in a build that runs it
-        if (resident_ && split_lanes_ > 0) {
-          int nsets = static_cast<int>(slots_.params.size());
-          with_lanes(split_lanes_, [&](auto lanes) {
-            constexpr int G = decltype(lanes)::value;
-            const int64_t blocks = (p.n * G + kPersistentBlock - 1) / kPersistentBlock;
-            void* args[] = {&p, &nsteps, &nsets};
-            CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(split_batch_kernel<D, W, G>),
-                                                         static_cast<int>(blocks), kPersistentBlock, args, 0, stream_));
-          });
-          return;
-        }
       }
       if (resident_) {
         int nsets = static_cast<int>(slots_.params.size());
@@ -1259,7 +1092,6 @@ class CudaBackend final : public Backend {
   bool cooperative_ = false;  // the device supports cooperative launches
   bool clusters_ = false;     // ... and thread-block cluster launches (sm_90 and later)
   ClusterShape cluster_;      // the cluster step's launch (StepChoice::cluster); blocks = 0: not run
-  int split_lanes_ = 0;       // lanes per particle of the resident step (CULSM_RESIDENT_SPLIT); 0: one
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
