@@ -997,7 +997,8 @@ class CudaBackend final : public Backend {
       if (cluster_.blocks > 0) {
         int nsets = static_cast<int>(slots_.params.size());
         ClusterLaunch launch(cluster_);
-        CULSM_CUDA_CHECK(cudaLaunchKernelEx(&launch.config, cluster_batch_kernel<D, W>, p, nsteps, nsets, cluster_.magic));
+        CULSM_CUDA_CHECK(
+            cudaLaunchKernelEx(&launch.config, cluster_batch_kernel<D, W>, p, nsteps, nsets, cluster_.magic));
         return;
       }
       if (resident_) {
