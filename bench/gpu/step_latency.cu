@@ -236,15 +236,16 @@ int main() {
         launch_cluster(reinterpret_cast<const void*>(cluster_sync_kernel), blocks, threads, 0, args);
       });
     }
-  for (int remote = 1; remote >= 0; --remote)
-  for (const int threads : {192, 768}) {
-    void* args[] = {&iterations, &cycles, &rsink, &remote};
-    std::snprintf(what, sizeof what, "cluster exchange (6 %s loads, store, sync), 16 x %d", remote ? "remote" : "local",
-                  threads);
-    measure(what, iterations, cycles, [&] {
-      launch_cluster(reinterpret_cast<const void*>(cluster_exchange_kernel), 16, threads, 2 * threads * sizeof(real),
-                     args);
-    });
+  for (int remote = 1; remote >= 0; --remote) {
+    for (const int threads : {192, 768}) {
+      void* args[] = {&iterations, &cycles, &rsink, &remote};
+      std::snprintf(what, sizeof what, "cluster exchange (6 %s loads, store, sync), 16 x %d",
+                    remote ? "remote" : "local", threads);
+      measure(what, iterations, cycles, [&] {
+        launch_cluster(reinterpret_cast<const void*>(cluster_exchange_kernel), 16, threads,
+                       2 * threads * sizeof(real), args);
+      });
+    }
   }
   int64_t grid_iterations = 20000;
   for (const int blocks : {24, 94, 368}) {  // the resident step's grids at 3k, 12k, 47k (128 threads)
