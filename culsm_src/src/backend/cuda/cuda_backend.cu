@@ -611,7 +611,8 @@ class CudaBackend final : public Backend {
     // the fastest step at 12k-47k; else the fused step's graph, faster per step than the strided
     // persistent batch at every size measured (47k 3.8-4.0 against 4.4 us, 1M 1.3x-1.5x, 4M
     // 1.2x-1.4x: H200, eleventh session, bench/RESULTS.md), so that batch runs only on request.
-    // cluster: one thread-block cluster where it holds the scene, else as resident.
+    // cluster: one thread-block cluster where it holds the scene, else as resident; only on
+    // request, being slower than resident from 6k particles on (twelfth session).
     const bool cooperative_fused = fused_ && cooperative_;
     cluster_ = ClusterShape{};
     if (fused_ && !mixed_ && clusters_ && step_ == StepChoice::cluster) cluster_ = fit_cluster();
