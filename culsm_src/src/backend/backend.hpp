@@ -15,13 +15,13 @@ namespace culsm {
 
 // Which step a backend runs (kernel_data.hpp): all give the same bits, they differ in speed.
 // automatic: the backend's faster one (CPU: two-pass; CUDA: fused where the springs allow it,
-// resident where that fits, else fused). persistent: the fused step with
-// a whole batch in one cooperative CUDA kernel (a grid-wide barrier between steps instead of a
-// launch per step); on the CPU it is the fused step. resident: the persistent batch with each
-// particle's state held in registers across the batch (float64, one thread per particle;
-// anything else runs persistent); on the CPU it is the fused step. cluster: the resident batch in
-// one thread-block cluster (CUDA sm_90+, positions in distributed shared memory, up to 12,288
-// particles; anything else runs resident); on the CPU it is the fused step.
+// resident where that fits, else fused). persistent: the fused step with a whole batch in one
+// cooperative CUDA kernel (a grid-wide barrier between steps instead of a launch per step); on
+// the CPU it is the fused step. resident: the persistent batch with each particle's state held
+// in registers across the batch (float64, one thread per particle; anything else runs
+// persistent); on the CPU it is the fused step. cluster: the resident batch in one thread-block
+// cluster (CUDA sm_90+, positions in distributed shared memory, up to 12,288 particles; anything
+// else runs resident); on the CPU it is the fused step.
 enum class StepChoice { automatic, two_pass, fused, persistent, resident, cluster };
 
 // Storage precision of the step (kernel_data.hpp): float64, or float32 displacements and
