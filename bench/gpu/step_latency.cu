@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "backend/cuda/cluster_launch.hpp"
 #include "backend/kernel_data.hpp"
 #include "physics/spring_law.hpp"
 
@@ -34,12 +35,17 @@ void check(cudaError_t err, const char* what) {
   std::exit(1);
 }
 
-// Thread 0 of block 0 writes the SM cycles its loop took.
-__global__ void cluster_sync_kernel(int64_t iterations, long long* cycles) {
-  const cg::cluster_group cluster = cg::this_cluster();
-  cluster.sync();
+// The barrier alone: cluster.sync() (Cluster, the cluster step's) or grid.sync() (the resident
+// step's). Thread 0 of block 0 writes the SM cycles its loop took.
+template <bool Cluster>
+__global__ void sync_kernel(int64_t iterations, long long* cycles) {
+  const auto group = [] {
+    if constexpr (Cluster) return cg::this_cluster();
+    else return cg::this_grid();
+  }();
+  group.sync();
   const long long start = clock64();
-  for (int64_t k = 0; k < iterations; ++k) cluster.sync();
+  for (int64_t k = 0; k < iterations; ++k) group.sync();
   if (blockIdx.x == 0 && threadIdx.x == 0) *cycles = clock64() - start;
 }
 
@@ -68,14 +74,6 @@ __global__ void cluster_exchange_kernel(int64_t iterations, long long* cycles, r
   }
   if (blockIdx.x == 0 && threadIdx.x == 0) *cycles = clock64() - start;
   if (acc == real(-1)) *sink = acc;  // keeps the loads
-}
-
-__global__ void grid_sync_kernel(int64_t iterations, long long* cycles) {
-  const cg::grid_group grid = cg::this_grid();
-  grid.sync();
-  const long long start = clock64();
-  for (int64_t k = 0; k < iterations; ++k) grid.sync();
-  if (blockIdx.x == 0 && threadIdx.x == 0) *cycles = clock64() - start;
 }
 
 // Dependent loads, each address from the previous value. where: 0 this block's shared memory, 1
@@ -190,17 +188,8 @@ void measure(const char* what, int64_t iterations, long long* cycles, Launch lau
 }
 
 void launch_cluster(const void* kernel, int blocks, int threads, size_t shared, void** args) {
-  cudaLaunchConfig_t config{};
-  cudaLaunchAttribute attribute{};
-  attribute.id = cudaLaunchAttributeClusterDimension;
-  attribute.val.clusterDim.x = static_cast<unsigned>(blocks);
-  attribute.val.clusterDim.y = attribute.val.clusterDim.z = 1;
-  config.gridDim = dim3(static_cast<unsigned>(blocks));
-  config.blockDim = dim3(static_cast<unsigned>(threads));
-  config.dynamicSmemBytes = shared;
-  config.attrs = &attribute;
-  config.numAttrs = 1;
-  check(cudaLaunchKernelExC(&config, kernel, args), "cudaLaunchKernelExC");
+  const culsm::ClusterLaunch launch(blocks, threads, shared, nullptr);
+  check(cudaLaunchKernelExC(&launch.config, kernel, args), "cudaLaunchKernelExC");
 }
 
 }  // namespace
@@ -222,7 +211,7 @@ int main() {
     check(cudaMemcpy(ring, host, (1 << 20) * sizeof(int), cudaMemcpyHostToDevice), "cudaMemcpy");
     delete[] host;
   }
-  for (const void* k : {reinterpret_cast<const void*>(cluster_sync_kernel),
+  for (const void* k : {reinterpret_cast<const void*>(sync_kernel<true>),
                         reinterpret_cast<const void*>(cluster_exchange_kernel)})
     check(cudaFuncSetAttribute(k, cudaFuncAttributeNonPortableClusterSizeAllowed, 1), "cudaFuncSetAttribute");
 
@@ -233,7 +222,7 @@ int main() {
       void* args[] = {&iterations, &cycles};
       std::snprintf(what, sizeof what, "cluster.sync, %d blocks x %d threads", blocks, threads);
       measure(what, iterations, cycles, [&] {
-        launch_cluster(reinterpret_cast<const void*>(cluster_sync_kernel), blocks, threads, 0, args);
+        launch_cluster(reinterpret_cast<const void*>(sync_kernel<true>), blocks, threads, 0, args);
       });
     }
   for (int remote = 1; remote >= 0; --remote) {
@@ -252,7 +241,7 @@ int main() {
     void* args[] = {&grid_iterations, &cycles};
     std::snprintf(what, sizeof what, "grid.sync, %d blocks x 128 threads", blocks);
     measure(what, grid_iterations, cycles, [&] {
-      check(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(grid_sync_kernel), blocks, 128, args),
+      check(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(sync_kernel<false>), blocks, 128, args),
             "cudaLaunchCooperativeKernel");
     });
   }

@@ -224,6 +224,20 @@ CULSM_HD real separation(const KernelData<D>& p, int c, int64_t j, real xi, real
   else return p.x[c][j] - xi;
 }
 
+// One slot's spring at separation d (word w, parameter sets in `table`): the force factor, with
+// F = factor * d, and in `breaks` whether it breaks in this evaluation (the other end decides
+// the same from the same r2).
+template <int D>
+CULSM_HD real slot_factor(int32_t w, const real d[D], const SlotParams* table, bool& breaks) {
+  const SlotParams sp = table[w & kSlotTypeMask];
+  const real code = (w & kSlotBroken) ? real(0) : sp.code;
+  real r2 = 0;
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) r2 += d[c] * d[c];
+  breaks = next_cutoff_code(code, r2) != code;
+  return spring_force_factor(sp.k, sp.r0, code, r2);
+}
+
 // The spring force on a particle from its W slots, summed in slot order (the rounding every
 // backend and step shares): the slots' words w, the separations d to the neighbours, the
 // parameter sets in `table`. Returns the slots whose spring breaks in this evaluation, one bit each.
@@ -232,15 +246,11 @@ CULSM_HD uint32_t sum_slot_forces(const int32_t w[W], const real d[W][D], const 
   uint32_t breaks = 0;
   CULSM_UNROLL
   for (int slot = 0; slot < W; ++slot) {
-    // Loaded here, not with the positions: 6 slots' parameters held across the loop cost ~26
-    // more registers per thread, which the fused kernel pays in occupancy (bench/RESULTS.md).
-    const SlotParams sp = table[w[slot] & kSlotTypeMask];
-    const real code = (w[slot] & kSlotBroken) ? real(0) : sp.code;
-    real r2 = 0;
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) r2 += d[slot][c] * d[slot][c];
-    const real fac = spring_force_factor(sp.k, sp.r0, code, r2);
-    if (next_cutoff_code(code, r2) != code) breaks |= 1u << slot;  // the other end does the same
+    // The parameters are loaded here, not with the positions: 6 slots' parameters held across
+    // the loop cost ~26 more registers per thread, which the fused kernel pays in occupancy.
+    bool broken = false;
+    const real fac = slot_factor<D>(w[slot], d[slot], table, broken);
+    if (broken) breaks |= 1u << slot;
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) out[c] += fac * d[slot][c];
   }

@@ -18,6 +18,7 @@
 
 #include "backend/backend.hpp"
 #include "backend/device_arrays.hpp"
+#include "backend/cuda/cluster_launch.hpp"
 #include "backend/kernel_data.hpp"
 #include "io/errors.hpp"
 
@@ -109,8 +110,10 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
 //   read(slot, c, w)    the neighbour's component c in the buffer this step reads (w: the word);
 //   flip()              the buffer written becomes the one read.
 template <int D, int W, class Exchange, class Barrier>
-__device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, const SlotParams* table, bool mine, int32_t i,
-                               Exchange& ex, Barrier barrier) {
+__device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets, bool mine, int32_t i, Exchange& ex,
+                               Barrier barrier) {
+  __shared__ SlotParams table[kSlotTypeMask + 1];
+  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
   const int32_t n = static_cast<int32_t>(p.n);
   real x[D], v[D], f[D], h = 0, vfix[D];
   int32_t mask = 0, w[W];
@@ -217,14 +220,131 @@ __global__ void __launch_bounds__(kPersistentBlock)
     resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
   namespace cg = cooperative_groups;
   const cg::grid_group grid = cg::this_grid();
-  __shared__ SlotParams table[kSlotTypeMask + 1];
-  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
   const uint32_t ui = blockIdx.x * blockDim.x + threadIdx.x;
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
   GlobalExchange<D, W> ex(p, i);
-  resident_batch<D, W>(p, nsteps, table, mine, i, ex, [&grid] { grid.sync(); });
+  resident_batch<D, W>(p, nsteps, nsets, mine, i, ex, [&grid] { grid.sync(); });
 }
+
+// The resident step with G lanes per particle (-DCULSM_RESIDENT_SPLIT=1: resident runs this where
+// it fits, G = 8, 4 or 2, the most the card holds co-resident). At one particle per thread a
+// step waits for each of the particle's springs in turn (a square root and a division in
+// float64: 110 ns each, dependent, bench/RESULTS.md, twelfth session), and 12k-47k particles
+// leave an SM too few warps to hide that. Here lane q of a particle's group evaluates slots q,
+// q + G, ... (slot_factor, as sum_slot_forces does), the products reach every lane by shuffles
+// and are summed in slot order, and every lane runs the particle's finish_component on the same
+// values, so all hold its state and lane 0 writes it: the fused step's bits.
+template <int D, int W, int G>
+__global__ void __launch_bounds__(kPersistentBlock)
+    split_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
+  static_assert(32 % G == 0, "a particle's lanes lie in one warp");
+  constexpr int K = (W + G - 1) / G;  // slots per lane
+  namespace cg = cooperative_groups;
+  const cg::grid_group grid = cg::this_grid();
+  __shared__ SlotParams table[kSlotTypeMask + 1];
+  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
+  const uint32_t thread = blockIdx.x * blockDim.x + threadIdx.x;
+  const uint32_t ui = thread / G;
+  const int q = static_cast<int>(thread % G);
+  const bool mine = ui < p.n;  // a group's lanes agree; every lane takes part in the shuffles
+  const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
+  const int32_t n = static_cast<int32_t>(p.n);
+  real x[D] = {}, v[D] = {}, f[D] = {}, h = 0, vfix[D] = {};
+  int32_t mask = 0, w[K] = {};
+  if (mine) {
+    const int32_t t = p.type[i];
+    h = p.half_dt_over_m[t];
+    mask = p.fixed_mask[t];
+    CULSM_UNROLL
+    for (int k = 0; k < K; ++k)
+      if (q + k * G < W) w[k] = p.word[(q + k * G) * n + i];
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) {
+      vfix[c] = p.v_fixed[3 * t + c];
+      x[c] = p.x[c][i];
+      v[c] = p.v[c][i];
+      initial_integrate(x[c], v[c], p.f[c][i], h, p.dt, (mask >> c) & 1u, vfix[c]);  // initial_body
+    }
+  }
+  __syncwarp();  // the particle's lanes (one warp) have read p.x before lane 0 overwrites it
+  if (mine && q == 0) {
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) p.x[c][i] = x[c];
+  }
+  real* cur[D];
+  real* next[D];
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    cur[c] = p.x[c];
+    next[c] = p.xn[c];
+  }
+  // The spring force on particle i from the positions in cur, in every lane; broken flags in w.
+  const auto force = [&](real out[D]) {
+    real prod[K][D] = {};
+    if (mine) {
+      CULSM_UNROLL
+      for (int k = 0; k < K; ++k) {
+        if (q + k * G >= W) continue;
+        const int32_t j = i + (w[k] >> kSlotOffsetShift);  // slot_neighbour
+        real d[D];
+        CULSM_UNROLL
+        for (int c = 0; c < D; ++c) d[c] = cur[c][j] - x[c];
+        bool broken = false;
+        const real fac = slot_factor<D>(w[k], d, table, broken);
+        if (broken) w[k] |= kSlotBroken;
+        CULSM_UNROLL
+        for (int c = 0; c < D; ++c) prod[k][c] = fac * d[c];
+      }
+    }
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) out[c] = 0;
+    CULSM_UNROLL
+    for (int slot = 0; slot < W; ++slot) {  // sum_slot_forces' order
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) out[c] += __shfl_sync(0xffffffffu, prod[slot / G][c], slot % G, G);
+    }
+  };
+  for (int64_t s = 0; s + 1 < nsteps; ++s) {
+    grid.sync();
+    real fs[D];
+    force(fs);
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) {
+      finish_component<StepEnd::fused_next_initial>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
+      if (mine && q == 0) next[c][i] = x[c];
+    }
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) swap_pointers(cur[c], next[c]);
+  }
+  grid.sync();
+  real fs[D];
+  force(fs);
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c)
+    f[c] = finish_component<StepEnd::final_only>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
+  grid.sync();  // the last step's neighbour reads are done: x may go home
+  if (mine) {
+    if (q == 0) {
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) {
+        p.x[c][i] = x[c];
+        p.v[c][i] = v[c];
+        p.f[c][i] = f[c];
+      }
+    }
+    CULSM_UNROLL
+    for (int k = 0; k < K; ++k)
+      if (q + k * G < W) p.word[(q + k * G) * n + i] = w[k];
+  }
+  grid.sync();
+  const int64_t stride = static_cast<int64_t>(gridDim.x) * blockDim.x;
+  for (int64_t k = thread; k < p.m; k += stride) sync_code_body(p, k);
+}
+
+#ifndef CULSM_RESIDENT_SPLIT
+#define CULSM_RESIDENT_SPLIT 0
+#endif
 
 // The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
 // scene in one thread-block cluster, one particle per thread. The positions live,
@@ -287,15 +407,13 @@ __global__ void __launch_bounds__(kClusterMaxThreads, 1)
   namespace cg = cooperative_groups;
   const cg::cluster_group cluster = cg::this_cluster();
   extern __shared__ real pos[];
-  __shared__ SlotParams table[kSlotTypeMask + 1];
-  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
   const uint32_t ui = blockIdx.x * blockDim.x + threadIdx.x;  // the grid is the one cluster
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
   ClusterExchange<D, W> ex{pos, blockDim.x, threadIdx.x, magic};
   // The first barrier also waits for every block to run: its shared memory is reachable only
   // then; the third and fourth keep each block's until the others' last reads are done.
-  resident_batch<D, W>(p, nsteps, table, mine, i, ex, [&cluster] { cluster.sync(); });
+  resident_batch<D, W>(p, nsteps, nsets, mine, i, ex, [&cluster] { cluster.sync(); });
 #endif
 }
 
@@ -448,27 +566,6 @@ struct ClusterShape {
   int blocks = 0, threads = 0;
   size_t shared = 0;  // dynamic shared memory per block: the two position buffers
   uint32_t magic = 0;  // ceil(2^32 / threads)
-  cudaStream_t stream = nullptr;
-};
-
-// cudaLaunchKernelEx's configuration for a ClusterShape (it points at its own attribute).
-struct ClusterLaunch {
-  cudaLaunchConfig_t config{};
-  cudaLaunchAttribute attribute{};
-  explicit ClusterLaunch(const ClusterShape& s) {
-    attribute.id = cudaLaunchAttributeClusterDimension;
-    attribute.val.clusterDim.x = static_cast<unsigned>(s.blocks);
-    attribute.val.clusterDim.y = 1;
-    attribute.val.clusterDim.z = 1;
-    config.gridDim = dim3(static_cast<unsigned>(s.blocks));
-    config.blockDim = dim3(static_cast<unsigned>(s.threads));
-    config.dynamicSmemBytes = s.shared;
-    config.stream = s.stream;
-    config.attrs = &attribute;
-    config.numAttrs = 1;
-  }
-  ClusterLaunch(const ClusterLaunch&) = delete;
-  ClusterLaunch& operator=(const ClusterLaunch&) = delete;
 };
 
 // A typed device allocation.
@@ -577,7 +674,7 @@ class CudaBackend final : public Backend {
     cooperative_ = prop.cooperativeLaunch != 0;
     int clusters = 0;
     CULSM_CUDA_CHECK(cudaDeviceGetAttribute(&clusters, cudaDevAttrClusterLaunch, device_));
-    clusters_ = clusters != 0 && prop.major >= 9;  // the cluster kernel's body is compiled for sm_90+
+    clusters_ = clusters != 0;  // sm_90 and later; fit_cluster checks the kernel was compiled for it
     CULSM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
   }
   ~CudaBackend() override {
@@ -597,7 +694,8 @@ class CudaBackend final : public Backend {
   std::string memory_report() const override {
     const std::string shape = cluster_.blocks > 0 ? " (" + std::to_string(cluster_.blocks) + " blocks of " +
                                                         std::to_string(cluster_.threads) + " threads)"
-                                                  : "";
+                              : split_lanes_ > 0 ? " (" + std::to_string(split_lanes_) + " lanes per particle)"
+                                                 : "";
     return describe() + shape + ": " + gib(free_bytes_) + " of " + gib(total_bytes_) + " GiB free, the scene needs " +
            gib(needed_bytes_) + " GiB";
   }
@@ -620,6 +718,7 @@ class CudaBackend final : public Backend {
     resident_ = cluster_.blocks > 0 ||
                 (cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) && fits_resident());
     persistent_ = resident_ || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
+    split_lanes_ = resident_ && cluster_.blocks == 0 ? fit_split() : 0;
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -948,6 +1047,39 @@ class CudaBackend final : public Backend {
     return fits;
   }
 
+  // Lanes per particle of the split resident step (CULSM_RESIDENT_SPLIT): the most of 8, 4, 2
+  // whose grid the card holds co-resident; 0 where none (or the build runs one lane).
+  int fit_split() {
+    int lanes = 0;
+    dispatch([&](auto p) {
+      constexpr int D = decltype(p)::dim;
+      with_width(p.width, [&](auto width) {
+        constexpr int W = decltype(width)::value;
+        if constexpr (W > 0 && CULSM_RESIDENT_SPLIT != 0) {
+          for (const int g : {8, 4, 2}) {
+            if (lanes > 0) break;
+            with_lanes(g, [&](auto l) {
+              constexpr int G = decltype(l)::value;
+              const void* kernel = reinterpret_cast<const void*>(split_batch_kernel<D, W, G>);
+              const int64_t blocks = (p.n * G + kPersistentBlock - 1) / kPersistentBlock;
+              if (blocks <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_) lanes = G;
+            });
+          }
+        }
+      });
+    });
+    return lanes;
+  }
+
+  template <class Fn>
+  static void with_lanes(int lanes, Fn&& fn) {
+    switch (lanes) {
+      case 8: fn(std::integral_constant<int, 8>{}); break;
+      case 4: fn(std::integral_constant<int, 4>{}); break;
+      default: fn(std::integral_constant<int, 2>{}); break;
+    }
+  }
+
   // The cluster step's shape for the loaded scene: the most blocks (each one more SM of
   // arithmetic) of a cluster the card can schedule, at up to kClusterMaxThreads particles each;
   // blocks = 0 where none holds the scene (over 16 x 768 particles, no compiled width, small clusters).
@@ -961,20 +1093,19 @@ class CudaBackend final : public Backend {
           const auto kernel = cluster_batch_kernel<D, W>;
           cudaFuncAttributes compiled{};
           CULSM_CUDA_CHECK(cudaFuncGetAttributes(&compiled, kernel));
-          if (compiled.binaryVersion < 90) return;  // its body is empty below sm_90 (a PTX JIT build)
+          if (compiled.binaryVersion < 90 || p.n == 0) return;  // its body is empty below sm_90 (a PTX JIT build)
+          CULSM_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1));
           for (int blocks = kClusterMaxBlocks; blocks >= 1 && best.blocks == 0; --blocks) {
             ClusterShape shape;
             shape.blocks = blocks;
             const int64_t per_block = (p.n + blocks - 1) / blocks;
             shape.threads = static_cast<int>((per_block + 31) / 32 * 32);
-            if (p.n == 0 || shape.threads > kClusterMaxThreads) break;  // fewer blocks hold less
+            if (shape.threads > kClusterMaxThreads) break;  // fewer blocks hold less
             shape.shared = 2 * static_cast<size_t>(D) * static_cast<size_t>(shape.threads) * sizeof(real);
             shape.magic = static_cast<uint32_t>(((uint64_t(1) << 32) + shape.threads - 1) / shape.threads);
-            shape.stream = stream_;
-            CULSM_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1));
             CULSM_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize,
                                                   static_cast<int>(shape.shared)));
-            ClusterLaunch launch(shape);
+            ClusterLaunch launch(shape.blocks, shape.threads, shape.shared, stream_);
             int fits = 0;
             if (cudaOccupancyMaxActiveClusters(&fits, kernel, &launch.config) != cudaSuccess) {
               cudaGetLastError();  // a size the card refuses: try a smaller one
@@ -997,10 +1128,23 @@ class CudaBackend final : public Backend {
     if constexpr (!Mixed && W > 0) {
       if (cluster_.blocks > 0) {
         int nsets = static_cast<int>(slots_.params.size());
-        ClusterLaunch launch(cluster_);
+        ClusterLaunch launch(cluster_.blocks, cluster_.threads, cluster_.shared, stream_);
         CULSM_CUDA_CHECK(
             cudaLaunchKernelEx(&launch.config, cluster_batch_kernel<D, W>, p, nsteps, nsets, cluster_.magic));
         return;
+      }
+      if constexpr (CULSM_RESIDENT_SPLIT != 0) {  // instantiated only in a build that runs it
+        if (resident_ && split_lanes_ > 0) {
+          int nsets = static_cast<int>(slots_.params.size());
+          with_lanes(split_lanes_, [&](auto lanes) {
+            constexpr int G = decltype(lanes)::value;
+            const int64_t blocks = (p.n * G + kPersistentBlock - 1) / kPersistentBlock;
+            void* args[] = {&p, &nsteps, &nsets};
+            CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(split_batch_kernel<D, W, G>),
+                                                         static_cast<int>(blocks), kPersistentBlock, args, 0, stream_));
+          });
+          return;
+        }
       }
       if (resident_) {
         int nsets = static_cast<int>(slots_.params.size());
@@ -1094,6 +1238,7 @@ class CudaBackend final : public Backend {
   bool cooperative_ = false;  // the device supports cooperative launches
   bool clusters_ = false;     // ... and thread-block cluster launches (sm_90 and later)
   ClusterShape cluster_;      // the cluster step's launch (StepChoice::cluster); blocks = 0: not run
+  int split_lanes_ = 0;       // lanes per particle of the resident step (CULSM_RESIDENT_SPLIT); 0: one
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
