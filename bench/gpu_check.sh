@@ -9,7 +9,7 @@
 #   TESTS=0 skips the tests (a benchmark-only call); TESTS=gpu runs only the GPU tests
 #     (GPU_TESTS, a gtest filter).
 #   SIZES="47000:20000 4000000:1000" VARIANTS="two-pass fused persistent resident": the
-#     throughput sweep.
+#     throughput sweep ("resident@1": with --lanes 1).
 #   CADENCE=0 skips the paper cadence; CADENCE_N its particles (47000); CADENCE_STEPS its step
 #     variants, CADENCE_SPLIT its split runs (nodump nooutput setup setup:cpu bonded bonded-setup
 #     bonded-setup:cpu); REPEATS=N runs them all N times.
@@ -68,15 +68,20 @@ wait_build() {  # a process is waited for once: its entry goes when it has been
   unset "build_pid[$1]"
 }
 # A variant names a step of this build ("resident") or of another ("base-resident"; "base" is its
-# fused step); "mixed" is the auto step in mixed precision ("mb4-mixed": another build's). Prints
-# the binary, the --step and the --precision.
+# fused step); "mixed" is the auto step in mixed precision ("mb4-mixed": another build's); "@N"
+# adds --lanes N ("resident@1"). Prints the binary, the --step, the --precision and the lanes
+# (auto: no --lanes, which builds before it do not know).
 resolve() {
-  local name=${1%%-*} step=fused exe=build-gpu/bin/culsm precision=float64
-  [ "$name" != "$1" ] && step=${1#*-}
-  if [ -n "${bin[$name]:-}" ]; then exe=${bin[$name]}; else step=$1; fi
+  local variant=${1%@*} lanes=auto
+  [ "$variant" != "$1" ] && lanes=${1##*@}
+  local name=${variant%%-*} step=fused exe=build-gpu/bin/culsm precision=float64
+  [ "$name" != "$variant" ] && step=${variant#*-}
+  if [ -n "${bin[$name]:-}" ]; then exe=${bin[$name]}; else step=$variant; fi
   [ "$step" = mixed ] && step=auto precision=mixed
-  echo "$exe $step $precision"
+  echo "$exe $step $precision $lanes"
 }
+# The options of a resolved variant.
+run_options() { echo "--backend cuda --step $1 --precision $2$([ "$3" = auto ] || echo " --lanes $3")"; }
 cmake -S . -B build-gpu "${cuda_build[@]}" -DGTEST_SOURCE_DIR="$gtest_src" \
   >"$tmp/gpu-check-build.log" 2>&1 && cmake --build build-gpu -j"$(nproc)" >>"$tmp/gpu-check-build.log" 2>&1 \
   || { tail -40 "$tmp/gpu-check-build.log"; exit 1; }
@@ -158,8 +163,9 @@ for spec in $SIZES; do
     case $backend in
       paper) out=$(build-gpu/bin/culsm_paper_scheme "$scenes/in.$n.setup" 0.1 "$steps" 2>&1) ;;
       cpu) out=$(build-gpu/bin/culsm --backend cpu "$scenes/in.$n.cpu" 2>&1) ;;
-      *) read -r exe step precision <<<"$(resolve "$backend")"
-         out=$(timeout 120 "$exe" --backend cuda --step "$step" --precision "$precision" "$scenes/in.$n" 2>&1) ;;
+      *) read -r exe step precision lanes <<<"$(resolve "$backend")"
+         # shellcheck disable=SC2046  # the options split into words
+         out=$(timeout 120 "$exe" $(run_options "$step" "$precision" "$lanes") "$scenes/in.$n" 2>&1) ;;
     esac
     line=$(grep -E "Loop time|error" <<<"$out" | tail -1)
     # Steady rate from the last two runs (S, 2S steps); the paper scheme runs once and is shown as is.
@@ -190,10 +196,11 @@ if [ "${CADENCE:-1}" = 1 ]; then
     >"$scenes/in.cadence-bonded-setup"
   for rep in $(seq "${REPEATS:-1}"); do
     for variant in ${CADENCE_STEPS-two-pass fused persistent resident}; do
-      read -r exe step precision <<<"$(resolve "$variant")"
+      read -r exe step precision lanes <<<"$(resolve "$variant")"
       rm -f "$scenes"/d.*
       start=$EPOCHREALTIME
-      timeout 60 "$exe" --backend cuda --step "$step" --precision "$precision" --quiet "$scenes/in.cadence"
+      # shellcheck disable=SC2046
+      timeout 60 "$exe" $(run_options "$step" "$precision" "$lanes") --quiet "$scenes/in.cadence"
       echo "paper cadence wall ($variant): $(awk "BEGIN{print $EPOCHREALTIME - $start}") s, $(ls "$scenes"/d.* | wc -l) dumps" \
         | tee -a "$OUT/end_to_end.txt"
     done

@@ -40,9 +40,10 @@ std::string read_file(const std::string& path) {
 }
 
 Session run_script(const std::string& text, BackendChoice backend, int threads, StepChoice step,
-                   Precision precision) {
+                   Precision precision, int lanes) {
   Session s;
   s.options.step = step;
+  s.options.lanes = lanes;
   s.options.precision = precision;
   s.options.quiet = true;
   s.options.backend = backend;

@@ -17,7 +17,8 @@ std::string read_file(const std::string& path);
 
 // Runs a script (lines separated by '\n') in-process; returns the finished session.
 Session run_script(const std::string& text, BackendChoice backend = BackendChoice::cpu, int threads = 1,
-                   StepChoice step = StepChoice::automatic, Precision precision = Precision::float64);
+                   StepChoice step = StepChoice::automatic, Precision precision = Precision::float64,
+                   int lanes = 0);
 
 // The message of the culsm::Error that fn() throws ("" when it throws none), and its exit code
 // into *code.

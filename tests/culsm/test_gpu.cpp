@@ -143,24 +143,37 @@ TEST(Gpu, MixedPrecisionGivesTheCpusMixedBits) {
 
 TEST(Gpu, PersistentStepGivesTheFusedStepsBitsThroughFracture) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
-  // One cooperative kernel per batch (strided, register-resident, and in one thread-block cluster
-  // with the positions in distributed shared memory: 943 particles over 16 blocks, so most
-  // neighbours of a block's edge rows live in another block) against the graph of one kernel per
-  // step, in float64 and mixed precision (resident and cluster run mixed as persistent), through
-  // fracture: the same arithmetic in the same order, so the same bits.
+  // One cooperative kernel per batch (strided; register-resident at 8, 4 and 1 threads per
+  // particle; in one thread-block cluster with the positions in distributed shared memory: 943
+  // particles over 16 blocks, so most neighbours of a block's edge rows live in another block)
+  // against the graph of one kernel per step, in float64 and mixed precision (resident and
+  // cluster run mixed as persistent), through fracture: the same arithmetic in the same order,
+  // so the same bits.
   const std::string dir = test::scratch_dir("gpu_persistent");
   const std::string run = "run 0.1 2000\n";
   const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
+  struct Variant {
+    const char* name;
+    StepChoice step;
+    int lanes;
+  };
+  const Variant variants[] = {{"persistent", StepChoice::persistent, 0},
+                              {"resident", StepChoice::resident, 0},
+                              {"resident4", StepChoice::resident, 4},
+                              {"resident1", StepChoice::resident, 1},
+                              {"cluster", StepChoice::cluster, 0}};
   for (const Precision pr : {Precision::float64, Precision::mixed}) {
     const std::string tag = pr == Precision::mixed ? "mixed" : "float64";
     const auto out = [&](const char* b) { return dir + "/" + tag + b; };
-    for (const char* b : {"persistent", "resident", "cluster", "fused"}) fs::create_directories(out(b));
+    fs::create_directories(out("fused"));
     test::run_script(test::pulled_lattice(dir, out("fused"), 41, 23, "leb 1 1 1.05", 0.05) + run, BackendChoice::cuda,
                      1, StepChoice::fused, pr);
-    for (const StepChoice step : {StepChoice::persistent, StepChoice::resident, StepChoice::cluster}) {
-      const char* b = step == StepChoice::resident ? "resident" : step == StepChoice::cluster ? "cluster" : "persistent";
+    for (const Variant& var : variants) {
+      const char* b = var.name;
+      const StepChoice step = var.step;
+      fs::create_directories(out(b));
       const Session ps = test::run_script(test::pulled_lattice(dir, out(b), 41, 23, "leb 1 1 1.05", 0.05) + run,
-                                          BackendChoice::cuda, 1, step, pr);
+                                          BackendChoice::cuda, 1, step, pr, var.lanes);
       const char* expected = pr == Precision::mixed || step == StepChoice::persistent ? "persistent"
                              : step == StepChoice::resident                          ? "persistent resident"
                                                                                      : "persistent cluster";
@@ -181,7 +194,8 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsForEveryBatchLength) {
   // Runs (so batches) of 1 to 6 steps, the state written after each: odd and even lengths end
   // on different position buffers, length 1 has no fused step at all.
   const std::string dir = test::scratch_dir("gpu_persistent_lengths");
-  for (const char* b : {"persistent", "resident", "cluster", "fused"}) fs::create_directories(dir + "/" + b);
+  for (const char* b : {"persistent", "resident", "resident4", "resident1", "cluster", "fused"})
+    fs::create_directories(dir + "/" + b);
   const auto script = [&](const std::string& out) {
     std::string s = test::pulled_lattice(dir, out, 41, 23, "leb 1 1 1.05", 0.05);
     for (int len = 1; len <= 6; ++len) s += "run 0.1 " + std::to_string(len) + "\nwrite_data " + out + "/w." + std::to_string(len) + "\n";
@@ -189,9 +203,11 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsForEveryBatchLength) {
   };
   test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
   test::run_script(script(dir + "/resident"), BackendChoice::cuda, 1, StepChoice::resident);
+  test::run_script(script(dir + "/resident4"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 4);
+  test::run_script(script(dir + "/resident1"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 1);
   test::run_script(script(dir + "/cluster"), BackendChoice::cuda, 1, StepChoice::cluster);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
-  for (const char* b : {"persistent", "resident", "cluster"})
+  for (const char* b : {"persistent", "resident", "resident4", "resident1", "cluster"})
     for (int len = 1; len <= 6; ++len) {
       const std::string name = "/w." + std::to_string(len);
       EXPECT_EQ(test::read_file(dir + "/" + b + name), test::read_file(dir + "/fused" + name))
@@ -237,8 +253,8 @@ TEST(Gpu, ThreeDimensionalPersistentStepsGiveTheCpusBitsThroughFracture) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
   // A 14 x 7 x 6 simple cubic block, nearest neighbours only (6 slots: the compiled 3D width, so
   // the register-resident persistent kernel at D = 3), one face held and the opposite one pulled
-  // until springs break: resident, persistent, fused (graph) and the CPU give the same positions
-  // and velocities, bit for bit. The thermo rows are the same bits on the GPU; the CPU sums its
+  // until springs break: resident (8, 4 and 1 threads per particle), cluster, persistent, fused
+  // (graph) and the CPU give the same positions and velocities, bit for bit. The thermo rows are the same bits on the GPU; the CPU sums its
   // reductions (energies, clamp reactions) in another order, so there they agree to round-off.
   const std::string dir = test::scratch_dir("gpu_3d");
   test::write_cubic_block(dir + "/cube.data", 14, 7, 6, 0.01);
@@ -253,11 +269,13 @@ TEST(Gpu, ThreeDimensionalPersistentStepsGiveTheCpusBitsThroughFracture) {
   ASSERT_NE(rs.provenance.find("persistent resident"), std::string::npos) << rs.provenance;
   const Session cs = test::run_script(script(dir + "/cluster"), BackendChoice::cuda, 1, StepChoice::cluster);
   ASSERT_NE(cs.provenance.find("persistent cluster"), std::string::npos) << cs.provenance;
+  test::run_script(script(dir + "/resident4"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 4);
+  test::run_script(script(dir + "/resident1"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 1);
   test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
   test::run_script(script(dir + "/cpu"), BackendChoice::cpu, 2, StepChoice::fused);
   const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
-  for (const char* other : {"cluster", "persistent", "fused", "cpu"}) {
+  for (const char* other : {"resident4", "resident1", "cluster", "persistent", "fused", "cpu"}) {
     if (std::string(other) != "cpu") {
       EXPECT_EQ(rows(test::read_file(dir + "/resident/thermo.csv")), rows(test::read_file(dir + "/" + other + "/thermo.csv")))
           << other;

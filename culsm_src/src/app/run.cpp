@@ -74,9 +74,9 @@ std::unique_ptr<Backend> choose_backend(const Options& opt) {
   if (opt.backend == BackendChoice::cuda) {
     if (!cuda_compiled()) throw Error(kExitUsage, "--backend cuda: this culsm was built without CUDA");
     if (!gpu) throw Error(kExitUsage, "--backend cuda: no CUDA device is available");
-    return make_cuda_backend(opt.step, opt.precision);
+    return make_cuda_backend(opt.step, opt.precision, opt.lanes);
   }
-  if (opt.backend == BackendChoice::automatic && gpu) return make_cuda_backend(opt.step, opt.precision);
+  if (opt.backend == BackendChoice::automatic && gpu) return make_cuda_backend(opt.step, opt.precision, opt.lanes);
   return make_cpu_backend(opt.threads, opt.step, opt.precision);
 }
 

@@ -22,6 +22,7 @@ struct Options {
   int threads = 0;  // 0: OpenMP default
   StepChoice step = StepChoice::automatic;
   Precision precision = Precision::float64;
+  int lanes = 0;          // --lanes: threads per particle of the CUDA resident step (0: auto)
   bool quiet = false;
   bool progress = false;  // forced on; otherwise only when stderr is a terminal
   std::string script;     // empty: standard input

@@ -8,7 +8,7 @@ bool cuda_compiled() { return false; }
 int cuda_device_count() { return 0; }
 void start_cuda_initialisation() {}
 void finish_cuda_initialisation() {}
-std::unique_ptr<Backend> make_cuda_backend(StepChoice, Precision) {
+std::unique_ptr<Backend> make_cuda_backend(StepChoice, Precision, int) {
   throw Error(kExitUsage, "this culsm was built without CUDA");
 }
 

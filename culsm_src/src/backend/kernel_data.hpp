@@ -224,14 +224,10 @@ CULSM_HD real separation(const KernelData<D>& p, int c, int64_t j, real xi, real
   else return p.x[c][j] - xi;
 }
 
-#ifndef CULSM_MIXED_FLOAT_FACTOR
-#define CULSM_MIXED_FLOAT_FACTOR 0
-#endif
-
 // One slot's spring at separation d (word w, parameter sets in `table`): the force factor, with
 // F = factor * d, and in `breaks` whether it breaks in this evaluation (the other end decides
 // the same from the same r2).
-template <int D, bool Mixed = false>
+template <int D>
 CULSM_HD real slot_factor(int32_t w, const real d[D], const SlotParams* table, bool& breaks) {
   const SlotParams sp = table[w & kSlotTypeMask];
   const real code = (w & kSlotBroken) ? real(0) : sp.code;
@@ -239,24 +235,13 @@ CULSM_HD real slot_factor(int32_t w, const real d[D], const SlotParams* table, b
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) r2 += d[c] * d[c];
   breaks = next_cutoff_code(code, r2) != code;
-  if constexpr (Mixed && CULSM_MIXED_FLOAT_FACTOR != 0) {
-    // An experiment (-DCULSM_MIXED_FLOAT_FACTOR=1, GPU only: the CPU keeps float64): the
-    // square root and division in float32, whose float64 forms are most of the step's
-    // arithmetic. K (r - R0) / r = K (r^2 - R0^2) / ((r + R0) r): the difference, where the
-    // stretch's digits cancel, stays float64; the rest needs only float32's ~1e-7.
-    const float rf = sqrtf(static_cast<float>(r2));
-    const float stretch = static_cast<float>(sp.k * (r2 - sp.r0 * sp.r0));
-    const float f = stretch / ((rf + static_cast<float>(sp.r0)) * rf);
-    return engaged(code, r2) ? real(f) : real(0);
-  } else {
-    return spring_force_factor(sp.k, sp.r0, code, r2);
-  }
+  return spring_force_factor(sp.k, sp.r0, code, r2);
 }
 
 // The spring force on a particle from its W slots, summed in slot order (the rounding every
 // backend and step shares): the slots' words w, the separations d to the neighbours, the
 // parameter sets in `table`. Returns the slots whose spring breaks in this evaluation, one bit each.
-template <int D, int W, bool Mixed = false>
+template <int D, int W>
 CULSM_HD uint32_t sum_slot_forces(const int32_t w[W], const real d[W][D], const SlotParams* table, real out[D]) {
   uint32_t breaks = 0;
   CULSM_UNROLL
@@ -264,7 +249,7 @@ CULSM_HD uint32_t sum_slot_forces(const int32_t w[W], const real d[W][D], const 
     // The parameters are loaded here, not with the positions: 6 slots' parameters held across
     // the loop cost ~26 more registers per thread, which the fused kernel pays in occupancy.
     bool broken = false;
-    const real fac = slot_factor<D, Mixed>(w[slot], d[slot], table, broken);
+    const real fac = slot_factor<D>(w[slot], d[slot], table, broken);
     if (broken) breaks |= 1u << slot;
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) out[c] += fac * d[slot][c];
@@ -300,7 +285,7 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, BodyIndex i, real out[D]
       CULSM_UNROLL
       for (int c = 0; c < D; ++c) d[slot][c] = separation<D, Mixed>(p, c, j, xi[c], ui[c]);
     }
-    const uint32_t breaks = sum_slot_forces<D, W, Mixed>(w, d, p.slot_params, out);
+    const uint32_t breaks = sum_slot_forces<D, W>(w, d, p.slot_params, out);
     if (breaks != 0) {
       CULSM_UNROLL
       for (int slot = 0; slot < W; ++slot)
@@ -315,7 +300,7 @@ CULSM_HD void gather_slot_force(const KernelData<D>& p, BodyIndex i, real out[D]
       CULSM_UNROLL
       for (int c = 0; c < D; ++c) d[c] = separation<D, Mixed>(p, c, j, xi[c], ui[c]);
       bool broken = false;
-      const real fac = slot_factor<D, Mixed>(w, d, p.slot_params, broken);
+      const real fac = slot_factor<D>(w, d, p.slot_params, broken);
       if (broken) p.word[at] = w | kSlotBroken;
       CULSM_UNROLL
       for (int c = 0; c < D; ++c) out[c] += fac * d[c];

@@ -47,6 +47,13 @@ int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / k
 // Blocks of a persistent batch at one thread per particle (before capping at what fits).
 int64_t persistent_blocks_for(int64_t n) { return (n + kPersistentBlock - 1) / kPersistentBlock; }
 
+// Threads per particle the resident batch is compiled for, most first (resident_batch): 8 at 12k
+// particles gave 2.87 against 3.25 us per step at 1; 2 at 47k gave 4.12 against 3.67 (the grid
+// twice the blocks, each lane still three springs), so 2 is not offered (H200, thirteenth
+// session, bench/RESULTS.md). --lanes N caps it.
+constexpr int kResidentLanes[] = {8, 4, 1};
+int64_t resident_blocks_for(int64_t n, int lanes) { return persistent_blocks_for(n * lanes); }
+
 template <int D>
 __global__ void spring_kernel(KernelData<D> p) {
   const int64_t s = blockIdx.x * static_cast<int64_t>(blockDim.x) + threadIdx.x;
@@ -99,32 +106,45 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
   fused_batch_body<D, W, Mixed>(p, nsteps, share, [&grid] { grid.sync(); });
 }
 
-// The persistent batch for a scene the card holds at one particle per thread (float64, a compiled
-// width): each thread keeps its particle's position, velocity, slot words and type data in
-// registers for the whole batch and the parameter sets in shared memory, so a step reads only
-// the neighbours' positions and writes its own. Same arithmetic in the same order as
-// fused_batch_body (finish_component, sum_slot_forces), so the same bits. Two kernels run it,
-// differing in how positions travel between steps (`Exchange`) and in the barrier between steps:
-//   bind(slot, j)       slot's neighbour is particle j (once per batch);
+// The persistent batch for a scene the card holds at G threads ("lanes") per particle (float64, a
+// compiled width): each lane keeps its particle's position, velocity and type data, and its own
+// slots' words, in registers for the whole batch, and the parameter sets in shared memory, so a
+// step reads only the neighbours' positions and writes its own. Lane q of a particle evaluates
+// slots q, q + G, ...: at one lane per particle a step waits for each of its springs in turn
+// (a square root and a division in float64, 110 ns each, which the compiler does not overlap
+// across their slow-path branches: bench/RESULTS.md, thirteenth session), and 12k particles
+// leave an SM four warps to hide that. With G > 1 the products reach every lane by shuffles,
+// summed in slot order; every lane runs finish_component on the same values and lane 0 stores.
+// Same arithmetic in the same order as fused_batch_body (finish_component, sum_slot_forces), so
+// the same bits for every G. Two kernels run it, differing in how positions travel between steps
+// (`Exchange`) and in the barrier between steps:
+//   bind(k, j)          the lane's k-th slot's neighbour is particle j (once per batch);
 //   publish(c, x)       this particle's component c into the buffer the next step reads;
-//   read(slot, c, w)    the neighbour's component c in the buffer this step reads (w: the word);
+//   read(k, c, w)       the neighbour's component c in the buffer this step reads (w: the word);
 //   flip()              the buffer written becomes the one read.
-template <int D, int W, class Exchange, class Barrier>
-__device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets, bool mine, int32_t i, Exchange& ex,
-                               Barrier barrier) {
+template <int D, int W, int G, class Exchange, class Barrier>
+__device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets, bool mine, int32_t i, int q,
+                               Exchange& ex, Barrier barrier) {
+  static_assert(32 % G == 0, "a particle's lanes lie in one warp");
+  constexpr int K = (W + G - 1) / G;  // slots per lane
   __shared__ SlotParams table[kSlotTypeMask + 1];
   for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
   const int32_t n = static_cast<int32_t>(p.n);
-  real x[D], v[D], f[D], h = 0, vfix[D];
-  int32_t mask = 0, w[W];
+  const auto has = [q](int k) { return q + k * G < W; };  // always, at G = 1 (q = 0)
+  // With G > 1 every lane of a warp runs the steps (the shuffles want them all); a lane past
+  // the last particle computes on zeros and stores nothing.
+  const bool runs = mine || G > 1;
+  real x[D] = {}, v[D] = {}, f[D] = {}, h = 0, vfix[D] = {};
+  int32_t mask = 0, w[K] = {};
   if (mine) {
     const int32_t t = p.type[i];
     h = p.half_dt_over_m[t];
     mask = p.fixed_mask[t];
     CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) {
-      w[slot] = p.word[slot * n + i];
-      ex.bind(slot, i + (w[slot] >> kSlotOffsetShift));  // slot_neighbour
+    for (int k = 0; k < K; ++k) {
+      if (!has(k)) continue;
+      w[k] = p.word[(q + k * G) * n + i];
+      ex.bind(k, i + (w[k] >> kSlotOffsetShift));  // slot_neighbour
     }
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) {
@@ -132,40 +152,67 @@ __device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets
       x[c] = p.x[c][i];
       v[c] = p.v[c][i];
       initial_integrate(x[c], v[c], p.f[c][i], h, p.dt, (mask >> c) & 1u, vfix[c]);  // initial_body
-      ex.publish(c, x[c]);
     }
+  }
+  if constexpr (G > 1) __syncwarp();  // the lanes have read p.x[.][i] before lane 0 may overwrite it
+  if (mine && q == 0) {
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) ex.publish(c, x[c]);
   }
   ex.flip();
   // One evaluation of particle i's springs from the positions read this step; broken flags stay in w.
   const auto force = [&](real out[D]) {
-    real d[W][D];
-    CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) {
-      CULSM_UNROLL
-      for (int c = 0; c < D; ++c) d[slot][c] = ex.read(slot, c, w[slot]) - x[c];
-    }
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) out[c] = 0;
-    const uint32_t breaks = sum_slot_forces<D, W>(w, d, table, out);
-    CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot)
-      if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
+    if constexpr (G == 1) {
+      real d[W][D];
+      CULSM_UNROLL
+      for (int slot = 0; slot < W; ++slot) {
+        CULSM_UNROLL
+        for (int c = 0; c < D; ++c) d[slot][c] = ex.read(slot, c, w[slot]) - x[c];
+      }
+      const uint32_t breaks = sum_slot_forces<D, W>(w, d, table, out);
+      CULSM_UNROLL
+      for (int slot = 0; slot < W; ++slot)
+        if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
+    } else {
+      real prod[K][D] = {};
+      if (mine) {
+        CULSM_UNROLL
+        for (int k = 0; k < K; ++k) {
+          if (!has(k)) continue;
+          real d[D];
+          CULSM_UNROLL
+          for (int c = 0; c < D; ++c) d[c] = ex.read(k, c, w[k]) - x[c];
+          bool broken = false;
+          const real fac = slot_factor<D>(w[k], d, table, broken);  // sum_slot_forces' per-slot body
+          if (broken) w[k] |= kSlotBroken;
+          CULSM_UNROLL
+          for (int c = 0; c < D; ++c) prod[k][c] = fac * d[c];
+        }
+      }
+      CULSM_UNROLL
+      for (int slot = 0; slot < W; ++slot) {  // sum_slot_forces' order
+        CULSM_UNROLL
+        for (int c = 0; c < D; ++c) out[c] += __shfl_sync(0xffffffffu, prod[slot / G][c], slot % G, G);
+      }
+    }
   };
   for (int64_t s = 0; s + 1 < nsteps; ++s) {
     barrier();  // the previous phase's positions are written (and, first, the table filled)
-    if (mine) {
+    if (runs) {
       real fs[D];
       force(fs);
       CULSM_UNROLL
       for (int c = 0; c < D; ++c) {
         finish_component<StepEnd::fused_next_initial>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
-        ex.publish(c, x[c]);
+        if (mine && q == 0) ex.publish(c, x[c]);
       }
     }
     ex.flip();
   }
   barrier();
-  if (mine) {
+  if (runs) {
     real fs[D];
     force(fs);
     CULSM_UNROLL
@@ -174,14 +221,17 @@ __device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets
   }
   barrier();  // the last step's neighbour reads are done: x may go home
   if (mine) {
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) {
-      p.x[c][i] = x[c];
-      p.v[c][i] = v[c];
-      p.f[c][i] = f[c];
+    if (q == 0) {
+      CULSM_UNROLL
+      for (int c = 0; c < D; ++c) {
+        p.x[c][i] = x[c];
+        p.v[c][i] = v[c];
+        p.f[c][i] = f[c];
+      }
     }
     CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) p.word[slot * n + i] = w[slot];
+    for (int k = 0; k < K; ++k)
+      if (has(k)) p.word[(q + k * G) * n + i] = w[k];
   }
   barrier();  // every slot word is stored before the springs' codes follow them
   const int64_t stride = static_cast<int64_t>(gridDim.x) * blockDim.x;
@@ -215,136 +265,18 @@ struct GlobalExchange {
 // strided kernel goes back to L2, one dependent round trip after another; at 12k-47k particles
 // those, not bandwidth, are the step. (A point-to-point ordering among neighbouring blocks was
 // slower at 12k and 47k: bench/RESULTS.md, eleventh session.)
-template <int D, int W>
+template <int D, int W, int G>
 __global__ void __launch_bounds__(kPersistentBlock)
     resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
   namespace cg = cooperative_groups;
   const cg::grid_group grid = cg::this_grid();
-  const uint32_t ui = blockIdx.x * blockDim.x + threadIdx.x;
+  const uint32_t thread = blockIdx.x * blockDim.x + threadIdx.x;
+  const uint32_t ui = thread / G;
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
   GlobalExchange<D, W> ex(p, i);
-  resident_batch<D, W>(p, nsteps, nsets, mine, i, ex, [&grid] { grid.sync(); });
+  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, static_cast<int>(thread % G), ex, [&grid] { grid.sync(); });
 }
-
-// The resident step with G lanes per particle (-DCULSM_RESIDENT_SPLIT=1: resident runs this where
-// it fits, G = 8, 4 or 2, the most the card holds co-resident). At one particle per thread a
-// step waits for each of the particle's springs in turn (a square root and a division in
-// float64: 110 ns each, dependent, bench/RESULTS.md, twelfth session), and 12k-47k particles
-// leave an SM too few warps to hide that. Here lane q of a particle's group evaluates slots q,
-// q + G, ... (slot_factor, as sum_slot_forces does), the products reach every lane by shuffles
-// and are summed in slot order, and every lane runs the particle's finish_component on the same
-// values, so all hold its state and lane 0 writes it: the fused step's bits.
-template <int D, int W, int G>
-__global__ void __launch_bounds__(kPersistentBlock)
-    split_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
-  static_assert(32 % G == 0, "a particle's lanes lie in one warp");
-  constexpr int K = (W + G - 1) / G;  // slots per lane
-  namespace cg = cooperative_groups;
-  const cg::grid_group grid = cg::this_grid();
-  __shared__ SlotParams table[kSlotTypeMask + 1];
-  for (int k = threadIdx.x; k < nsets; k += blockDim.x) table[k] = p.slot_params[k];
-  const uint32_t thread = blockIdx.x * blockDim.x + threadIdx.x;
-  const uint32_t ui = thread / G;
-  const int q = static_cast<int>(thread % G);
-  const bool mine = ui < p.n;  // a group's lanes agree; every lane takes part in the shuffles
-  const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
-  const int32_t n = static_cast<int32_t>(p.n);
-  real x[D] = {}, v[D] = {}, f[D] = {}, h = 0, vfix[D] = {};
-  int32_t mask = 0, w[K] = {};
-  if (mine) {
-    const int32_t t = p.type[i];
-    h = p.half_dt_over_m[t];
-    mask = p.fixed_mask[t];
-    CULSM_UNROLL
-    for (int k = 0; k < K; ++k)
-      if (q + k * G < W) w[k] = p.word[(q + k * G) * n + i];
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) {
-      vfix[c] = p.v_fixed[3 * t + c];
-      x[c] = p.x[c][i];
-      v[c] = p.v[c][i];
-      initial_integrate(x[c], v[c], p.f[c][i], h, p.dt, (mask >> c) & 1u, vfix[c]);  // initial_body
-    }
-  }
-  __syncwarp();  // the particle's lanes (one warp) have read p.x before lane 0 overwrites it
-  if (mine && q == 0) {
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) p.x[c][i] = x[c];
-  }
-  real* cur[D];
-  real* next[D];
-  CULSM_UNROLL
-  for (int c = 0; c < D; ++c) {
-    cur[c] = p.x[c];
-    next[c] = p.xn[c];
-  }
-  // The spring force on particle i from the positions in cur, in every lane; broken flags in w.
-  const auto force = [&](real out[D]) {
-    real prod[K][D] = {};
-    if (mine) {
-      CULSM_UNROLL
-      for (int k = 0; k < K; ++k) {
-        if (q + k * G >= W) continue;
-        const int32_t j = i + (w[k] >> kSlotOffsetShift);  // slot_neighbour
-        real d[D];
-        CULSM_UNROLL
-        for (int c = 0; c < D; ++c) d[c] = cur[c][j] - x[c];
-        bool broken = false;
-        const real fac = slot_factor<D>(w[k], d, table, broken);
-        if (broken) w[k] |= kSlotBroken;
-        CULSM_UNROLL
-        for (int c = 0; c < D; ++c) prod[k][c] = fac * d[c];
-      }
-    }
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) out[c] = 0;
-    CULSM_UNROLL
-    for (int slot = 0; slot < W; ++slot) {  // sum_slot_forces' order
-      CULSM_UNROLL
-      for (int c = 0; c < D; ++c) out[c] += __shfl_sync(0xffffffffu, prod[slot / G][c], slot % G, G);
-    }
-  };
-  for (int64_t s = 0; s + 1 < nsteps; ++s) {
-    grid.sync();
-    real fs[D];
-    force(fs);
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) {
-      finish_component<StepEnd::fused_next_initial>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
-      if (mine && q == 0) next[c][i] = x[c];
-    }
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) swap_pointers(cur[c], next[c]);
-  }
-  grid.sync();
-  real fs[D];
-  force(fs);
-  CULSM_UNROLL
-  for (int c = 0; c < D; ++c)
-    f[c] = finish_component<StepEnd::final_only>(x[c], v[c], fs[c], p.damping, h, p.dt, (mask >> c) & 1u, vfix[c]);
-  grid.sync();  // the last step's neighbour reads are done: x may go home
-  if (mine) {
-    if (q == 0) {
-      CULSM_UNROLL
-      for (int c = 0; c < D; ++c) {
-        p.x[c][i] = x[c];
-        p.v[c][i] = v[c];
-        p.f[c][i] = f[c];
-      }
-    }
-    CULSM_UNROLL
-    for (int k = 0; k < K; ++k)
-      if (q + k * G < W) p.word[(q + k * G) * n + i] = w[k];
-  }
-  grid.sync();
-  const int64_t stride = static_cast<int64_t>(gridDim.x) * blockDim.x;
-  for (int64_t k = thread; k < p.m; k += stride) sync_code_body(p, k);
-}
-
-#ifndef CULSM_RESIDENT_SPLIT
-#define CULSM_RESIDENT_SPLIT 0
-#endif
 
 // The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
 // scene in one thread-block cluster, one particle per thread. The positions live,
@@ -354,7 +286,7 @@ __global__ void __launch_bounds__(kPersistentBlock)
 // kClusterMaxBlocks SMs do the arithmetic. Block b owns particles [b * chunk, (b + 1) * chunk)
 // (chunk = blockDim.x); `magic` = ceil(2^32 / chunk) gives a neighbour's block as one __umulhi
 // (exact for j * chunk < 2^32, here below 2^14 * 2^10). 768 threads leave 80 registers per
-// thread (2D, 6 slots: 24 bytes of spill; 1024 threads, 64 registers: 156 bytes), so the step
+// thread (2D, 6 slots: 16 bytes of spill; 1024 threads, 64 registers: 156 bytes), so the step
 // holds up to 16 x 768 = 12,288 particles: the paper's 12,046-particle example, not its 47k
 // composite.
 constexpr int kClusterMaxThreads = 768;
@@ -413,7 +345,7 @@ __global__ void __launch_bounds__(kClusterMaxThreads, 1)
   ClusterExchange<D, W> ex{pos, blockDim.x, threadIdx.x, magic};
   // The first barrier also waits for every block to run: its shared memory is reachable only
   // then; the third and fourth keep each block's until the others' last reads are done.
-  resident_batch<D, W>(p, nsteps, nsets, mine, i, ex, [&cluster] { cluster.sync(); });
+  resident_batch<D, W, 1>(p, nsteps, nsets, mine, i, 0, ex, [&cluster] { cluster.sync(); });
 #endif
 }
 
@@ -665,7 +597,8 @@ class EventCopy final : public PendingCopy {
 
 class CudaBackend final : public Backend {
  public:
-  CudaBackend(StepChoice step, Precision precision) : step_(step), mixed_(precision == Precision::mixed) {
+  CudaBackend(StepChoice step, Precision precision, int lanes)
+      : step_(step), mixed_(precision == Precision::mixed), max_lanes_(lanes > 0 ? lanes : kResidentLanes[0]) {
     CULSM_CUDA_CHECK(cudaGetDevice(&device_));
     cudaDeviceProp prop{};
     CULSM_CUDA_CHECK(cudaGetDeviceProperties(&prop, device_));
@@ -694,8 +627,8 @@ class CudaBackend final : public Backend {
   std::string memory_report() const override {
     const std::string shape = cluster_.blocks > 0 ? " (" + std::to_string(cluster_.blocks) + " blocks of " +
                                                         std::to_string(cluster_.threads) + " threads)"
-                              : split_lanes_ > 0 ? " (" + std::to_string(split_lanes_) + " lanes per particle)"
-                                                 : "";
+                              : lanes_ > 1 ? " (" + std::to_string(lanes_) + " threads per particle)"
+                                           : "";
     return describe() + shape + ": " + gib(free_bytes_) + " of " + gib(total_bytes_) + " GiB free, the scene needs " +
            gib(needed_bytes_) + " GiB";
   }
@@ -715,10 +648,11 @@ class CudaBackend final : public Backend {
     cluster_ = ClusterShape{};
     if (fused_ && !mixed_ && clusters_ && step_ == StepChoice::cluster) cluster_ = fit_cluster();
     const bool resident_asked = step_ == StepChoice::resident || step_ == StepChoice::cluster;
-    resident_ = cluster_.blocks > 0 ||
-                (cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) && fits_resident());
+    lanes_ = cluster_.blocks > 0 ? 1
+             : cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) ? fit_lanes()
+                                                                                                  : 0;
+    resident_ = lanes_ > 0;
     persistent_ = resident_ || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
-    split_lanes_ = resident_ && cluster_.blocks == 0 ? fit_split() : 0;
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -1030,39 +964,22 @@ class CudaBackend final : public Backend {
     return per_sm;
   }
 
-  // Whether the card holds the loaded scene's resident batch at one thread per particle: a
-  // compiled width and every block co-resident (a cooperative launch needs that).
-  bool fits_resident() {
-    bool fits = false;
-    dispatch([&](auto p) {
-      constexpr int D = decltype(p)::dim;
-      with_width(p.width, [&](auto width) {
-        constexpr int W = decltype(width)::value;
-        if constexpr (W > 0) {
-          const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W>);
-          fits = persistent_blocks_for(p.n) <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_;
-        }
-      });
-    });
-    return fits;
-  }
-
-  // Lanes per particle of the split resident step (CULSM_RESIDENT_SPLIT): the most of 8, 4, 2
-  // whose grid the card holds co-resident; 0 where none (or the build runs one lane).
-  int fit_split() {
+  // Threads per particle of the resident batch for the loaded scene: the most of
+  // kResidentLanes whose grid the card holds co-resident (a cooperative launch needs that), with
+  // a compiled width; 0 where none does.
+  int fit_lanes() {
     int lanes = 0;
     dispatch([&](auto p) {
       constexpr int D = decltype(p)::dim;
       with_width(p.width, [&](auto width) {
         constexpr int W = decltype(width)::value;
-        if constexpr (W > 0 && CULSM_RESIDENT_SPLIT != 0) {
-          for (const int g : {8, 4, 2}) {
-            if (lanes > 0) break;
+        if constexpr (W > 0) {
+          for (const int g : kResidentLanes) {
+            if (lanes > 0 || g > max_lanes_) continue;
             with_lanes(g, [&](auto l) {
               constexpr int G = decltype(l)::value;
-              const void* kernel = reinterpret_cast<const void*>(split_batch_kernel<D, W, G>);
-              const int64_t blocks = (p.n * G + kPersistentBlock - 1) / kPersistentBlock;
-              if (blocks <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_) lanes = G;
+              const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>);
+              if (resident_blocks_for(p.n, G) <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_) lanes = G;
             });
           }
         }
@@ -1076,7 +993,7 @@ class CudaBackend final : public Backend {
     switch (lanes) {
       case 8: fn(std::integral_constant<int, 8>{}); break;
       case 4: fn(std::integral_constant<int, 4>{}); break;
-      default: fn(std::integral_constant<int, 2>{}); break;
+      default: fn(std::integral_constant<int, 1>{}); break;
     }
   }
 
@@ -1120,11 +1037,10 @@ class CudaBackend final : public Backend {
   }
 
   // One cooperative launch per batch; a cooperative launch must have every block resident. The
-  // register-resident kernel where load() chose it (fits_resident); otherwise the strided one,
+  // register-resident kernel where load() chose it (fit_lanes); otherwise the strided one,
   // with the grid that fits, at most one block per kPersistentBlock particles.
   template <int D, int W, bool Mixed>
   void launch_persistent(KernelData<D> p, int64_t nsteps) {
-    const int64_t wanted = persistent_blocks_for(p.n);
     if constexpr (!Mixed && W > 0) {
       if (cluster_.blocks > 0) {
         int nsets = static_cast<int>(slots_.params.size());
@@ -1133,28 +1049,20 @@ class CudaBackend final : public Backend {
             cudaLaunchKernelEx(&launch.config, cluster_batch_kernel<D, W>, p, nsteps, nsets, cluster_.magic));
         return;
       }
-      if constexpr (CULSM_RESIDENT_SPLIT != 0) {  // instantiated only in a build that runs it
-        if (resident_ && split_lanes_ > 0) {
-          int nsets = static_cast<int>(slots_.params.size());
-          with_lanes(split_lanes_, [&](auto lanes) {
-            constexpr int G = decltype(lanes)::value;
-            const int64_t blocks = (p.n * G + kPersistentBlock - 1) / kPersistentBlock;
-            void* args[] = {&p, &nsteps, &nsets};
-            CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(split_batch_kernel<D, W, G>),
-                                                         static_cast<int>(blocks), kPersistentBlock, args, 0, stream_));
-          });
-          return;
-        }
-      }
       if (resident_) {
         int nsets = static_cast<int>(slots_.params.size());
-        void* args[] = {&p, &nsteps, &nsets};
-        CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W>),
-                                                     static_cast<int>(wanted), kPersistentBlock, args, 0, stream_));
+        with_lanes(lanes_, [&](auto lanes) {
+          constexpr int G = decltype(lanes)::value;
+          void* args[] = {&p, &nsteps, &nsets};
+          CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>),
+                                                       static_cast<int>(resident_blocks_for(p.n, G)), kPersistentBlock,
+                                                       args, 0, stream_));
+        });
         return;
       }
     }
     const void* kernel = reinterpret_cast<const void*>(persistent_batch_kernel<D, W, Mixed>);
+    const int64_t wanted = persistent_blocks_for(p.n);
     const int blocks = static_cast<int>(std::min<int64_t>(wanted, static_cast<int64_t>(blocks_per_sm(kernel)) * sms_));
     if (blocks < 1) throw Error(kExitDevice, "the persistent step's kernel fits no block on " + name_);
     void* args[] = {&p, &nsteps};
@@ -1238,7 +1146,8 @@ class CudaBackend final : public Backend {
   bool cooperative_ = false;  // the device supports cooperative launches
   bool clusters_ = false;     // ... and thread-block cluster launches (sm_90 and later)
   ClusterShape cluster_;      // the cluster step's launch (StepChoice::cluster); blocks = 0: not run
-  int split_lanes_ = 0;       // lanes per particle of the resident step (CULSM_RESIDENT_SPLIT); 0: one
+  int max_lanes_;             // --lanes: the most threads per particle fit_lanes may choose
+  int lanes_ = 0;             // threads per particle of the resident batch; 0: not resident
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
@@ -1302,8 +1211,8 @@ int cuda_device_count() {
   return count;
 }
 
-std::unique_ptr<Backend> make_cuda_backend(StepChoice step, Precision precision) {
-  return std::make_unique<CudaBackend>(step, precision);
+std::unique_ptr<Backend> make_cuda_backend(StepChoice step, Precision precision, int lanes) {
+  return std::make_unique<CudaBackend>(step, precision, lanes);
 }
 
 }  // namespace culsm
