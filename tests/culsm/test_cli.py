@@ -23,7 +23,7 @@ def test_version_and_help(culsm_bin: Path) -> None:
 @pytest.mark.parametrize("args", [["--bogus"], ["--backend", "gpu", "x.in"], ["--threads", "0x"], ["a.in", "b.in"],
                                   ["--step", "fast", "x.in"], ["--ensemble", "list", "x.in"], ["--ensemble"],
                                   ["--precision", "half", "x.in"], ["--precision", "mixed", "--step", "two-pass", "x.in"],
-                                  ["--lanes", "2", "x.in"], ["--lanes"]])
+                                  ["--lanes", "3", "x.in"], ["--lanes"]])
 def test_usage_errors_exit_1(culsm_bin: Path, args: list[str]) -> None:
     res = culsm(culsm_bin, *args)
     assert res.returncode == 1, res.stderr

@@ -143,7 +143,7 @@ TEST(Gpu, MixedPrecisionGivesTheCpusMixedBits) {
 
 TEST(Gpu, PersistentStepGivesTheFusedStepsBitsThroughFracture) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
-  // One cooperative kernel per batch (strided; register-resident at 8, 4 and 1 threads per
+  // One cooperative kernel per batch (strided; register-resident at 8, 4, 2 and 1 threads per
   // particle; in one thread-block cluster with the positions in distributed shared memory: 943
   // particles over 16 blocks, so most neighbours of a block's edge rows live in another block)
   // against the graph of one kernel per step, in float64 and mixed precision (resident and
@@ -160,6 +160,7 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsThroughFracture) {
   const Variant variants[] = {{"persistent", StepChoice::persistent, 0},
                               {"resident", StepChoice::resident, 0},
                               {"resident4", StepChoice::resident, 4},
+                              {"resident2", StepChoice::resident, 2},
                               {"resident1", StepChoice::resident, 1},
                               {"cluster", StepChoice::cluster, 0}};
   for (const Precision pr : {Precision::float64, Precision::mixed}) {
@@ -194,7 +195,7 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsForEveryBatchLength) {
   // Runs (so batches) of 1 to 6 steps, the state written after each: odd and even lengths end
   // on different position buffers, length 1 has no fused step at all.
   const std::string dir = test::scratch_dir("gpu_persistent_lengths");
-  for (const char* b : {"persistent", "resident", "resident4", "resident1", "cluster", "fused"})
+  for (const char* b : {"persistent", "resident", "resident4", "resident2", "resident1", "cluster", "fused"})
     fs::create_directories(dir + "/" + b);
   const auto script = [&](const std::string& out) {
     std::string s = test::pulled_lattice(dir, out, 41, 23, "leb 1 1 1.05", 0.05);
@@ -204,10 +205,11 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsForEveryBatchLength) {
   test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
   test::run_script(script(dir + "/resident"), BackendChoice::cuda, 1, StepChoice::resident);
   test::run_script(script(dir + "/resident4"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 4);
+  test::run_script(script(dir + "/resident2"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 2);
   test::run_script(script(dir + "/resident1"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 1);
   test::run_script(script(dir + "/cluster"), BackendChoice::cuda, 1, StepChoice::cluster);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
-  for (const char* b : {"persistent", "resident", "resident4", "resident1", "cluster"})
+  for (const char* b : {"persistent", "resident", "resident4", "resident2", "resident1", "cluster"})
     for (int len = 1; len <= 6; ++len) {
       const std::string name = "/w." + std::to_string(len);
       EXPECT_EQ(test::read_file(dir + "/" + b + name), test::read_file(dir + "/fused" + name))
@@ -253,9 +255,10 @@ TEST(Gpu, ThreeDimensionalPersistentStepsGiveTheCpusBitsThroughFracture) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
   // A 14 x 7 x 6 simple cubic block, nearest neighbours only (6 slots: the compiled 3D width, so
   // the register-resident persistent kernel at D = 3), one face held and the opposite one pulled
-  // until springs break: resident (8, 4 and 1 threads per particle), cluster, persistent, fused
-  // (graph) and the CPU give the same positions and velocities, bit for bit. The thermo rows are the same bits on the GPU; the CPU sums its
-  // reductions (energies, clamp reactions) in another order, so there they agree to round-off.
+  // until springs break: resident (8, 4, 2 and 1 threads per particle), cluster, persistent, fused
+  // (graph) and the CPU give the same positions and velocities, bit for bit. The thermo rows are
+  // the same bits on the GPU; the CPU sums its reductions (energies, clamp reactions) in another
+  // order, so there they agree to round-off.
   const std::string dir = test::scratch_dir("gpu_3d");
   test::write_cubic_block(dir + "/cube.data", 14, 7, 6, 0.01);
   std::string bonds;
@@ -270,12 +273,13 @@ TEST(Gpu, ThreeDimensionalPersistentStepsGiveTheCpusBitsThroughFracture) {
   const Session cs = test::run_script(script(dir + "/cluster"), BackendChoice::cuda, 1, StepChoice::cluster);
   ASSERT_NE(cs.provenance.find("persistent cluster"), std::string::npos) << cs.provenance;
   test::run_script(script(dir + "/resident4"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 4);
+  test::run_script(script(dir + "/resident2"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 2);
   test::run_script(script(dir + "/resident1"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 1);
   test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
   test::run_script(script(dir + "/cpu"), BackendChoice::cpu, 2, StepChoice::fused);
   const auto rows = [](const std::string& csv) { return csv.substr(csv.find('\n') + 1); };  // after provenance
-  for (const char* other : {"resident4", "resident1", "cluster", "persistent", "fused", "cpu"}) {
+  for (const char* other : {"resident4", "resident2", "resident1", "cluster", "persistent", "fused", "cpu"}) {
     if (std::string(other) != "cpu") {
       EXPECT_EQ(rows(test::read_file(dir + "/resident/thermo.csv")), rows(test::read_file(dir + "/" + other + "/thermo.csv")))
           << other;

@@ -33,8 +33,8 @@ constexpr const char* kHelp =
     "                           the positions in its shared memory, float64 scenes of up to 12,288\n"
     "                           particles on sm_90 and later (else resident); the CPU runs all\n"
     "                           four as fused)\n"
-    "  --lanes auto|1|4|8       threads per particle of the resident step, at most (same bits;\n"
-    "                           auto: 8, or fewer where the card cannot hold that grid at once)\n"
+    "  --lanes auto|1|2|4|8     threads per particle of the resident step, at most (same bits;\n"
+    "                           auto: the most that keep its grid to 3 blocks per SM)\n"
     "  --precision float64|mixed  storage of the time step (default float64). mixed: float32\n"
     "                           displacements over float32 reference positions re-taken every\n"
     "                           1000 steps, and float32 velocities; float64 arithmetic; fused\n"
@@ -95,8 +95,8 @@ culsm::Options parse_options(int argc, char** argv) {
     } else if (a == "--lanes") {
       const std::string l = value();
       if (l == "auto") opt.lanes = 0;
-      else if (l == "1" || l == "4" || l == "8") opt.lanes = std::stoi(l);
-      else usage_error("--lanes must be auto, 1, 4 or 8");
+      else if (l == "1" || l == "2" || l == "4" || l == "8") opt.lanes = std::stoi(l);
+      else usage_error("--lanes must be auto, 1, 2, 4 or 8");
     } else if (a == "--precision") {
       const std::string pr = value();
       if (pr == "float64") opt.precision = culsm::Precision::float64;

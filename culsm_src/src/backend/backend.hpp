@@ -132,7 +132,7 @@ void start_cuda_initialisation();
 // exits within milliseconds, and exit handlers that tear the CUDA runtime down while the thread
 // is still creating the context deadlock (seen on an H100: about half of such runs hung).
 void finish_cuda_initialisation();
-// lanes: threads per particle of the resident step, at most (1, 4 or 8; 0: the most that fit).
+// lanes: threads per particle of the resident step, at most (1, 2, 4 or 8; 0: automatic).
 std::unique_ptr<Backend> make_cuda_backend(StepChoice step = StepChoice::automatic,
                                            Precision precision = Precision::float64, int lanes = 0);
 

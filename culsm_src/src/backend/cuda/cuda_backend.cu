@@ -47,11 +47,15 @@ int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / k
 // Blocks of a persistent batch at one thread per particle (before capping at what fits).
 int64_t persistent_blocks_for(int64_t n) { return (n + kPersistentBlock - 1) / kPersistentBlock; }
 
-// Threads per particle the resident batch is compiled for, most first (resident_batch): 8 at 12k
-// particles gave 2.87 against 3.25 us per step at 1; 2 at 47k gave 4.12 against 3.67 (the grid
-// twice the blocks, each lane still three springs), so 2 is not offered (H200, thirteenth
-// session, bench/RESULTS.md). --lanes N caps it.
-constexpr int kResidentLanes[] = {8, 4, 1};
+// Threads per particle the resident batch is compiled for, most first (resident_batch). More
+// lanes cut each thread's chain of springs, but past about 3 blocks of 128 threads per SM the
+// grid barrier and the SMs' issue slots cost more than that saves. Steady us per step at 8 / 4 /
+// 1 lanes (H200, thirteenth session, bench/RESULTS.md): 3k 1.78 / 2.27 / 3.23, 12k 2.83 / 2.47 /
+// 3.29, 24k - / 3.55 / 3.41; 2 lanes at 47k 4.12 against 3.67 at 1. So `auto` takes the most
+// lanes whose grid is at most kResidentBlocksPerSm blocks per SM; --lanes N the most up to N
+// that the card holds co-resident.
+constexpr int kResidentLanes[] = {8, 4, 2, 1};
+constexpr int kResidentBlocksPerSm = 3;
 int64_t resident_blocks_for(int64_t n, int lanes) { return persistent_blocks_for(n * lanes); }
 
 template <int D>
@@ -598,7 +602,7 @@ class EventCopy final : public PendingCopy {
 class CudaBackend final : public Backend {
  public:
   CudaBackend(StepChoice step, Precision precision, int lanes)
-      : step_(step), mixed_(precision == Precision::mixed), max_lanes_(lanes > 0 ? lanes : kResidentLanes[0]) {
+      : step_(step), mixed_(precision == Precision::mixed), max_lanes_(lanes) {
     CULSM_CUDA_CHECK(cudaGetDevice(&device_));
     cudaDeviceProp prop{};
     CULSM_CUDA_CHECK(cudaGetDeviceProperties(&prop, device_));
@@ -964,9 +968,10 @@ class CudaBackend final : public Backend {
     return per_sm;
   }
 
-  // Threads per particle of the resident batch for the loaded scene: the most of
-  // kResidentLanes whose grid the card holds co-resident (a cooperative launch needs that), with
-  // a compiled width; 0 where none does.
+  // Threads per particle of the resident batch for the loaded scene: the most of kResidentLanes
+  // whose grid is at most kResidentBlocksPerSm blocks per SM (or, with --lanes N, at most N), of
+  // those the card holds co-resident (a cooperative launch needs that), with a compiled width;
+  // 0 where none is.
   int fit_lanes() {
     int lanes = 0;
     dispatch([&](auto p) {
@@ -975,7 +980,8 @@ class CudaBackend final : public Backend {
         constexpr int W = decltype(width)::value;
         if constexpr (W > 0) {
           for (const int g : kResidentLanes) {
-            if (lanes > 0 || g > max_lanes_) continue;
+            const bool wide = g > 1 && resident_blocks_for(p.n, g) > int64_t{kResidentBlocksPerSm} * sms_;
+            if (lanes > 0 || (max_lanes_ > 0 ? g > max_lanes_ : wide)) continue;
             with_lanes(g, [&](auto l) {
               constexpr int G = decltype(l)::value;
               const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>);
@@ -993,6 +999,7 @@ class CudaBackend final : public Backend {
     switch (lanes) {
       case 8: fn(std::integral_constant<int, 8>{}); break;
       case 4: fn(std::integral_constant<int, 4>{}); break;
+      case 2: fn(std::integral_constant<int, 2>{}); break;
       default: fn(std::integral_constant<int, 1>{}); break;
     }
   }
@@ -1146,7 +1153,7 @@ class CudaBackend final : public Backend {
   bool cooperative_ = false;  // the device supports cooperative launches
   bool clusters_ = false;     // ... and thread-block cluster launches (sm_90 and later)
   ClusterShape cluster_;      // the cluster step's launch (StepChoice::cluster); blocks = 0: not run
-  int max_lanes_;             // --lanes: the most threads per particle fit_lanes may choose
+  int max_lanes_;             // --lanes: the most threads per particle fit_lanes may choose; 0: auto
   int lanes_ = 0;             // threads per particle of the resident batch; 0: not resident
   int sms_ = 0;
   SlotModel slots_;
