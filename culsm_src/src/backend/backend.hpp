@@ -18,8 +18,8 @@ namespace culsm {
 // resident where that fits, else fused). persistent: the fused step with a whole batch in one
 // cooperative CUDA kernel (a grid-wide barrier between steps instead of a launch per step); on
 // the CPU it is the fused step. resident: the persistent batch with each particle's state held
-// in registers across the batch (float64, one thread per particle; anything else runs
-// persistent); on the CPU it is the fused step. cluster: the resident batch in one thread-block
+// in registers across the batch (float64, 1-8 threads per particle: --lanes; anything else
+// runs persistent); on the CPU it is the fused step. cluster: the resident batch in one thread-block
 // cluster (CUDA sm_90+, positions in distributed shared memory, up to 12,288 particles; anything
 // else runs resident); on the CPU it is the fused step.
 enum class StepChoice { automatic, two_pass, fused, persistent, resident, cluster };
