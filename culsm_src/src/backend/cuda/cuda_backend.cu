@@ -50,10 +50,10 @@ int64_t persistent_blocks_for(int64_t n) { return (n + kPersistentBlock - 1) / k
 // Threads per particle the resident batch is compiled for, most first (resident_batch). More
 // lanes cut each thread's chain of springs, but past about 3 blocks of 128 threads per SM the
 // grid barrier and the SMs' issue slots cost more than that saves. Steady us per step at 8 / 4 /
-// 1 lanes (H200, thirteenth session, bench/RESULTS.md): 3k 1.78 / 2.27 / 3.23, 12k 2.83 / 2.47 /
-// 3.29, 24k - / 3.55 / 3.41; 2 lanes at 47k 4.12 against 3.67 at 1. So `auto` takes the most
-// lanes whose grid is at most kResidentBlocksPerSm blocks per SM; --lanes N the most up to N
-// that the card holds co-resident.
+// 2 / 1 lanes (H200, thirteenth session, bench/RESULTS.md): 6k 1.98 / 2.30 / 2.79 / 3.27, 12k
+// 2.83 / 2.48 / 2.88 / 3.24, 24k - / 3.50 / 3.01 / 3.36, 47k - / - / 4.12 / 3.67. So `auto`
+// takes the most lanes whose grid is at most kResidentBlocksPerSm blocks per SM (the fastest
+// at each of those sizes); --lanes N the most up to N that the card holds co-resident.
 constexpr int kResidentLanes[] = {8, 4, 2, 1};
 constexpr int kResidentBlocksPerSm = 3;
 int64_t resident_blocks_for(int64_t n, int lanes) { return persistent_blocks_for(n * lanes); }
