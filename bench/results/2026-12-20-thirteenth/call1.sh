@@ -8,7 +8,8 @@
 # build's GPU tests (with the cluster launch's shared header), then sp's and mf's; sp against
 # resident and the previous head's resident (.gl/base = git archive 97c8e4d) at 12k and 47k; the
 # fused step and mixed (this tree, mf, base) at 1M and 4M, alternating; the step's latency links.
-# Carry [".gtest", ".gl"].
+# Carry [".gtest", ".gl"]. Ran on tree efb720e; on later trees both flags do nothing (the split
+# step became the resident step's lanes, the float32 factor was dropped), so sp and mf build main.
 set -euo pipefail
 export OUT=${OUT:-/tmp/out} TESTS=gpu PROFILE=0 MIXED_ERROR="" ENSEMBLE=0 CADENCE=0 BASE=.gl/base
 export FLAGS_sp="-DCULSM_RESIDENT_SPLIT=1" FLAGS_mf="-DCULSM_MIXED_FLOAT_FACTOR=1"
