@@ -622,7 +622,7 @@ class CudaBackend final : public Backend {
   std::string describe() const override {
     return "cuda device " + std::to_string(device_) + " (" + name_ + ")" +
            (cluster_.blocks > 0 ? " fused persistent cluster"
-            : resident_         ? " fused persistent resident"
+            : lanes_ > 0        ? " fused persistent resident"
             : persistent_       ? " fused persistent"
             : fused_            ? " fused"
                                 : " two-pass");
@@ -655,8 +655,7 @@ class CudaBackend final : public Backend {
     lanes_ = cluster_.blocks > 0 ? 1
              : cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) ? fit_lanes()
                                                                                                   : 0;
-    resident_ = lanes_ > 0;
-    persistent_ = resident_ || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
+    persistent_ = lanes_ > 0 || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -1056,7 +1055,7 @@ class CudaBackend final : public Backend {
             cudaLaunchKernelEx(&launch.config, cluster_batch_kernel<D, W>, p, nsteps, nsets, cluster_.magic));
         return;
       }
-      if (resident_) {
+      if (lanes_ > 0) {
         int nsets = static_cast<int>(slots_.params.size());
         with_lanes(lanes_, [&](auto lanes) {
           constexpr int G = decltype(lanes)::value;
@@ -1149,12 +1148,11 @@ class CudaBackend final : public Backend {
   std::array<DeviceBuffer<float>, 3> xr_, u_, un_, vm_;  // mixed precision only
   bool fused_ = false;
   bool persistent_ = false;   // fused batches as one cooperative kernel (StepChoice::persistent)
-  bool resident_ = false;     // ... with the particles' state in registers (StepChoice::resident)
   bool cooperative_ = false;  // the device supports cooperative launches
   bool clusters_ = false;     // ... and thread-block cluster launches (sm_90 and later)
   ClusterShape cluster_;      // the cluster step's launch (StepChoice::cluster); blocks = 0: not run
   int max_lanes_;             // --lanes: the most threads per particle fit_lanes may choose; 0: auto
-  int lanes_ = 0;             // threads per particle of the resident batch; 0: not resident
+  int lanes_ = 0;             // threads per particle of the resident batch (state in registers); 0: none
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
