@@ -39,6 +39,15 @@ std::vector<std::vector<double>> atom_rows(const std::string& path) {
   return rows;
 }
 
+// The resident step capped at 4, 2 and 1 threads per particle (--lanes), outputs into
+// dir/resident4, dir/resident2 and dir/resident1; `script` makes a run's script from its folder.
+template <typename Script>
+void run_resident_lanes(const Script& script, const std::string& dir) {
+  for (const int lanes : {4, 2, 1})
+    test::run_script(script(dir + "/resident" + std::to_string(lanes)), BackendChoice::cuda, 1, StepChoice::resident,
+                     Precision::float64, lanes);
+}
+
 }  // namespace
 
 TEST(Gpu, MatchesCpuBeforeAnyBreak) {
@@ -169,12 +178,10 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsThroughFracture) {
     fs::create_directories(out("fused"));
     test::run_script(test::pulled_lattice(dir, out("fused"), 41, 23, "leb 1 1 1.05", 0.05) + run, BackendChoice::cuda,
                      1, StepChoice::fused, pr);
-    for (const Variant& var : variants) {
-      const char* b = var.name;
-      const StepChoice step = var.step;
+    for (const auto& [b, step, lanes] : variants) {
       fs::create_directories(out(b));
       const Session ps = test::run_script(test::pulled_lattice(dir, out(b), 41, 23, "leb 1 1 1.05", 0.05) + run,
-                                          BackendChoice::cuda, 1, step, pr, var.lanes);
+                                          BackendChoice::cuda, 1, step, pr, lanes);
       const char* expected = pr == Precision::mixed || step == StepChoice::persistent ? "persistent"
                              : step == StepChoice::resident                          ? "persistent resident"
                                                                                      : "persistent cluster";
@@ -204,9 +211,7 @@ TEST(Gpu, PersistentStepGivesTheFusedStepsBitsForEveryBatchLength) {
   };
   test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
   test::run_script(script(dir + "/resident"), BackendChoice::cuda, 1, StepChoice::resident);
-  test::run_script(script(dir + "/resident4"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 4);
-  test::run_script(script(dir + "/resident2"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 2);
-  test::run_script(script(dir + "/resident1"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 1);
+  run_resident_lanes(script, dir);
   test::run_script(script(dir + "/cluster"), BackendChoice::cuda, 1, StepChoice::cluster);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
   for (const char* b : {"persistent", "resident", "resident4", "resident2", "resident1", "cluster"})
@@ -272,9 +277,7 @@ TEST(Gpu, ThreeDimensionalPersistentStepsGiveTheCpusBitsThroughFracture) {
   ASSERT_NE(rs.provenance.find("persistent resident"), std::string::npos) << rs.provenance;
   const Session cs = test::run_script(script(dir + "/cluster"), BackendChoice::cuda, 1, StepChoice::cluster);
   ASSERT_NE(cs.provenance.find("persistent cluster"), std::string::npos) << cs.provenance;
-  test::run_script(script(dir + "/resident4"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 4);
-  test::run_script(script(dir + "/resident2"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 2);
-  test::run_script(script(dir + "/resident1"), BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, 1);
+  run_resident_lanes(script, dir);
   test::run_script(script(dir + "/persistent"), BackendChoice::cuda, 1, StepChoice::persistent);
   test::run_script(script(dir + "/fused"), BackendChoice::cuda, 1, StepChoice::fused);
   test::run_script(script(dir + "/cpu"), BackendChoice::cpu, 2, StepChoice::fused);
