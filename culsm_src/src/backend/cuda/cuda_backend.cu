@@ -19,6 +19,7 @@
 #include "backend/backend.hpp"
 #include "backend/device_arrays.hpp"
 #include "backend/cuda/cluster_launch.hpp"
+#include "backend/cuda/unbranched_math.cuh"
 #include "backend/kernel_data.hpp"
 #include "io/errors.hpp"
 
@@ -126,7 +127,7 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
 //   publish(c, x)       this particle's component c into the buffer the next step reads;
 //   read(k, c, w)       the neighbour's component c in the buffer this step reads (w: the word);
 //   flip()              the buffer written becomes the one read.
-template <int D, int W, int G, class Exchange, class Barrier>
+template <int D, int W, int G, class Math, class Exchange, class Barrier>
 __device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets, bool mine, int32_t i, int q,
                                Exchange& ex, Barrier barrier) {
   static_assert(32 % G == 0, "a particle's lanes lie in one warp");
@@ -168,7 +169,8 @@ __device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets
   const auto force = [&](real out[D]) {
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) out[c] = 0;
-    if constexpr (G == 1) {
+    if constexpr (std::is_same_v<Math, IeeeMath>) {  // the cluster step: sum_slot_forces fits its 80 registers
+      static_assert(G == 1, "IEEE arithmetic at one lane per particle");
       real d[W][D];
       CULSM_UNROLL
       for (int slot = 0; slot < W; ++slot) {
@@ -179,20 +181,34 @@ __device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets
       CULSM_UNROLL
       for (int slot = 0; slot < W; ++slot)
         if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
+      return;
+    }
+    real d[K][D], fac[K];
+    uint32_t breaks = 0;
+    if (mine) {
+      CULSM_UNROLL
+      for (int k = 0; k < K; ++k) {
+        CULSM_UNROLL
+        for (int c = 0; c < D; ++c) d[k][c] = has(k) ? ex.read(k, c, w[k]) - x[c] : real(c == 0);
+      }
+      slot_factors<D, K, Math>(w, d, table, fac, breaks);
+      CULSM_UNROLL
+      for (int k = 0; k < K; ++k)
+        if ((breaks >> k) & 1u) w[k] |= kSlotBroken;
+    }
+    if constexpr (G == 1) {
+      CULSM_UNROLL
+      for (int slot = 0; slot < W; ++slot) {  // sum_slot_forces' order
+        CULSM_UNROLL
+        for (int c = 0; c < D; ++c) out[c] += fac[slot] * d[slot][c];
+      }
     } else {
       real prod[K][D] = {};
       if (mine) {
         CULSM_UNROLL
         for (int k = 0; k < K; ++k) {
-          if (!has(k)) continue;
-          real d[D];
           CULSM_UNROLL
-          for (int c = 0; c < D; ++c) d[c] = ex.read(k, c, w[k]) - x[c];
-          bool broken = false;
-          const real fac = slot_factor<D>(w[k], d, table, broken);  // sum_slot_forces' per-slot body
-          if (broken) w[k] |= kSlotBroken;
-          CULSM_UNROLL
-          for (int c = 0; c < D; ++c) prod[k][c] = fac * d[c];
+          for (int c = 0; c < D; ++c) prod[k][c] = fac[k] * d[k][c];
         }
       }
       CULSM_UNROLL
@@ -279,7 +295,8 @@ __global__ void __launch_bounds__(kPersistentBlock)
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
   GlobalExchange<D, W> ex(p, i);
-  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, static_cast<int>(thread % G), ex, [&grid] { grid.sync(); });
+  resident_batch<D, W, G, UnbranchedMath>(p, nsteps, nsets, mine, i, static_cast<int>(thread % G), ex,
+                                         [&grid] { grid.sync(); });
 }
 
 // The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
@@ -349,7 +366,7 @@ __global__ void __launch_bounds__(kClusterMaxThreads, 1)
   ClusterExchange<D, W> ex{pos, blockDim.x, threadIdx.x, magic};
   // The first barrier also waits for every block to run: its shared memory is reachable only
   // then; the third and fourth keep each block's until the others' last reads are done.
-  resident_batch<D, W, 1>(p, nsteps, nsets, mine, i, 0, ex, [&cluster] { cluster.sync(); });
+  resident_batch<D, W, 1, IeeeMath>(p, nsteps, nsets, mine, i, 0, ex, [&cluster] { cluster.sync(); });
 #endif
 }
 
