@@ -285,7 +285,7 @@ struct GlobalExchange {
 // strided kernel goes back to L2, one dependent round trip after another; at 12k-47k particles
 // those, not bandwidth, are the step. (A point-to-point ordering among neighbouring blocks was
 // slower at 12k and 47k: bench/RESULTS.md, eleventh session.)
-template <int D, int W, int G>
+template <int D, int W, int G, class Math>
 __global__ void __launch_bounds__(kPersistentBlock)
     resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
   namespace cg = cooperative_groups;
@@ -295,8 +295,7 @@ __global__ void __launch_bounds__(kPersistentBlock)
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
   GlobalExchange<D, W> ex(p, i);
-  resident_batch<D, W, G, UnbranchedMath>(p, nsteps, nsets, mine, i, static_cast<int>(thread % G), ex,
-                                         [&grid] { grid.sync(); });
+  resident_batch<D, W, G, Math>(p, nsteps, nsets, mine, i, static_cast<int>(thread % G), ex, [&grid] { grid.sync(); });
 }
 
 // The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
@@ -649,6 +648,7 @@ class CudaBackend final : public Backend {
     const std::string shape = cluster_.blocks > 0 ? " (" + std::to_string(cluster_.blocks) + " blocks of " +
                                                         std::to_string(cluster_.threads) + " threads)"
                               : lanes_ > 1 ? " (" + std::to_string(lanes_) + " threads per particle)"
+                              : ieee_lane_ ? " (1 thread per particle, IEEE square roots and divisions)"
                                            : "";
     return describe() + shape + ": " + gib(free_bytes_) + " of " + gib(total_bytes_) + " GiB free, the scene needs " +
            gib(needed_bytes_) + " GiB";
@@ -669,6 +669,7 @@ class CudaBackend final : public Backend {
     cluster_ = ClusterShape{};
     if (fused_ && !mixed_ && clusters_ && step_ == StepChoice::cluster) cluster_ = fit_cluster();
     const bool resident_asked = step_ == StepChoice::resident || step_ == StepChoice::cluster;
+    ieee_lane_ = false;
     lanes_ = cluster_.blocks > 0 ? 1
              : cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) ? fit_lanes()
                                                                                                   : 0;
@@ -987,7 +988,8 @@ class CudaBackend final : public Backend {
   // Threads per particle of the resident batch for the loaded scene: the most of kResidentLanes
   // whose grid is at most kResidentBlocksPerSm blocks per SM (or, with --lanes N, at most N), of
   // those the card holds co-resident (a cooperative launch needs that), with a compiled width;
-  // 0 where none is.
+  // 0 where none is. At one lane, where the unbranched kernel's registers leave too few blocks
+  // per SM, the IEEE one (ieee_lane_), which holds about 1.7x the particles.
   int fit_lanes() {
     int lanes = 0;
     dispatch([&](auto p) {
@@ -1000,14 +1002,30 @@ class CudaBackend final : public Backend {
             if (lanes > 0 || (max_lanes_ > 0 ? g > max_lanes_ : wide)) continue;
             with_lanes(g, [&](auto l) {
               constexpr int G = decltype(l)::value;
-              const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>);
-              if (resident_blocks_for(p.n, G) <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_) lanes = G;
+              const auto holds = [&](const void* kernel) {
+                return resident_blocks_for(p.n, G) <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_;
+              };
+              if (holds(resident_kernel<D, W, G>(false))) {
+                lanes = G;
+              } else if (G == 1 && holds(resident_kernel<D, W, 1>(true))) {
+                lanes = 1;
+                ieee_lane_ = true;
+              }
             });
           }
         }
       });
     });
     return lanes;
+  }
+
+  // The resident batch's kernel at G lanes: square roots and divisions unbranched, or (G = 1,
+  // `ieee`) IEEE's with their branches.
+  template <int D, int W, int G>
+  static const void* resident_kernel(bool ieee) {
+    if constexpr (G == 1)
+      if (ieee) return reinterpret_cast<const void*>(resident_batch_kernel<D, W, 1, IeeeMath>);
+    return reinterpret_cast<const void*>(resident_batch_kernel<D, W, G, UnbranchedMath>);
   }
 
   template <class Fn>
@@ -1077,7 +1095,7 @@ class CudaBackend final : public Backend {
         with_lanes(lanes_, [&](auto lanes) {
           constexpr int G = decltype(lanes)::value;
           void* args[] = {&p, &nsteps, &nsets};
-          CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>),
+          CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(resident_kernel<D, W, G>(ieee_lane_),
                                                        static_cast<int>(resident_blocks_for(p.n, G)), kPersistentBlock,
                                                        args, 0, stream_));
         });
@@ -1170,6 +1188,7 @@ class CudaBackend final : public Backend {
   ClusterShape cluster_;      // the cluster step's launch (StepChoice::cluster); blocks = 0: not run
   int max_lanes_;             // --lanes: the most threads per particle fit_lanes may choose; 0: auto
   int lanes_ = 0;             // threads per particle of the resident batch (state in registers); 0: none
+  bool ieee_lane_ = false;    // lanes_ = 1 on the IEEE-arithmetic kernel (fit_lanes)
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
