@@ -115,14 +115,18 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
 // compiled width): each lane keeps its particle's position, velocity and type data, and its own
 // slots' words, in registers for the whole batch, and the parameter sets in shared memory, so a
 // step reads only the neighbours' positions and writes its own. Lane q of a particle evaluates
-// slots q, q + G, ...: at one lane per particle a step waits for each of its springs in turn
-// (a square root and a division in float64, 110 ns each, which the compiler does not overlap
-// across their slow-path branches: bench/RESULTS.md, thirteenth session), and 12k particles
-// leave an SM four warps to hide that. With G > 1 the products reach every lane by shuffles,
-// summed in slot order; every lane runs finish_component on the same values and lane 0 stores.
-// Same arithmetic in the same order as fused_batch_body (finish_component, sum_slot_forces), so
-// the same bits for every G. Two kernels run it, differing in how positions travel between steps
-// (`Exchange`) and in the barrier between steps:
+// slots q, q + G, ... A spring's float64 square root and division take 110 ns as a dependent
+// chain, and with nvcc's sqrt and / a thread's springs run one after another (the compiler does
+// not overlap them across their slow-path branches: bench/RESULTS.md, thirteenth session), which
+// 12k particles, four warps an SM, cannot hide. So `Math` is UnbranchedMath (the same fast paths
+// without the branches, IEEE's bits, falling back to sqrt and / where it cannot vouch for them:
+// slot_factors), and more lanes split the chain further. The cluster step and the one-lane
+// kernel for scenes the unbranched one's registers cannot hold run IeeeMath: sum_slot_forces.
+// With G > 1 the products reach every lane by shuffles, summed in slot order; every lane runs
+// finish_component on the same values and lane 0 stores. Same arithmetic in the same order as
+// fused_batch_body (finish_component, sum_slot_forces' order), so the same bits for every G and
+// Math. Two kernels run it, differing in how positions travel between steps (`Exchange`) and in
+// the barrier between steps:
 //   bind(k, j)          the lane's k-th slot's neighbour is particle j (once per batch);
 //   publish(c, x)       this particle's component c into the buffer the next step reads;
 //   read(k, c, w)       the neighbour's component c in the buffer this step reads (w: the word);
