@@ -12,18 +12,15 @@
 //   - one spring's force factor (square root and division in float64, --fmad=false as in the
 //     engine) as a dependent chain, six independent ones (a particle's slots), and one
 //     particle's whole step of arithmetic: the latency that no occupancy hides where a scene
-//     has one particle per thread and a few warps per SM; the same three with the resident
-//     step's unbranched square root and division (backend/cuda/unbranched_math.cuh).
+//     has one particle per thread and a few warps per SM.
 #include <cooperative_groups.h>
 #include <cuda_runtime.h>
 
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <type_traits>
 
 #include "backend/cuda/cluster_launch.hpp"
-#include "backend/cuda/unbranched_math.cuh"
 #include "backend/kernel_data.hpp"
 #include "physics/spring_law.hpp"
 
@@ -102,15 +99,11 @@ __global__ void chain_kernel(int where, const int* global_ring, int64_t iteratio
   cluster.sync();  // the other block's shared memory stays until the chain is done
 }
 
-// One spring's force factor after another, each length from the previous factor. Math: the square
-// root's and division's (culsm::IeeeMath, or the resident step's culsm::UnbranchedMath).
-template <class Math>
+// One spring's force factor after another, each length from the previous factor.
 __global__ void spring_chain_kernel(int64_t iterations, long long* cycles, real* sink) {
   real r2 = 1.0201;
-  Math math;
   const long long start = clock64();
-  for (int64_t k = 0; k < iterations; ++k)
-    r2 = real(1.0201) + real(1e-3) * culsm::spring_force_factor(1.0, 1.0, 1.21, r2, math);
+  for (int64_t k = 0; k < iterations; ++k) r2 = real(1.0201) + real(1e-3) * culsm::spring_force_factor(1.0, 1.0, 1.21, r2);
   *cycles = clock64() - start;
   *sink = r2;
 }
@@ -118,16 +111,13 @@ __global__ void spring_chain_kernel(int64_t iterations, long long* cycles, real*
 // Six independent spring chains per iteration, as a particle's six slots: as long as one chain
 // when the compiler interleaves them, six times as long when each division's and square root's
 // slow-path branch keeps it from doing so.
-template <class Math>
 __global__ void spring_ilp_kernel(int64_t iterations, long long* cycles, real* sink) {
   real r2[6];
-  Math math;
   for (int s = 0; s < 6; ++s) r2[s] = 1.0201 + 1e-4 * s;
   const long long start = clock64();
   for (int64_t k = 0; k < iterations; ++k) {
 #pragma unroll
-    for (int s = 0; s < 6; ++s)
-      r2[s] = real(1.0201) + real(1e-3) * culsm::spring_force_factor(1.0, 1.0, 1.21, r2[s], math);
+    for (int s = 0; s < 6; ++s) r2[s] = real(1.0201) + real(1e-3) * culsm::spring_force_factor(1.0, 1.0, 1.21, r2[s]);
   }
   *cycles = clock64() - start;
   real sum = 0;
@@ -137,9 +127,7 @@ __global__ void spring_ilp_kernel(int64_t iterations, long long* cycles, real* s
 
 // One particle's whole step of arithmetic in 2D with 6 slots (sum_slot_forces, finish_component:
 // the resident and cluster steps' body) as a dependent chain, the neighbours held still: the
-// latency a step pays after its loads and before its store, however many particles run. With
-// UnbranchedMath, the resident step's: slot_factors, then the sums.
-template <class Math>
+// latency a step pays after its loads and before its store, however many particles run.
 __global__ void particle_chain_kernel(int64_t iterations, long long* cycles, real* sink) {
   __shared__ culsm::SlotParams table[1];
   table[0] = culsm::SlotParams{1.0, 1.0, 1.21, 0.0};
@@ -159,17 +147,7 @@ __global__ void particle_chain_kernel(int64_t iterations, long long* cycles, rea
     for (int s = 0; s < 6; ++s)
 #pragma unroll
       for (int c = 0; c < 2; ++c) d[s][c] = nbx[s][c] - x[c];
-    if constexpr (std::is_same_v<Math, culsm::IeeeMath>) {
-      culsm::sum_slot_forces<2, 6>(w, d, table, out);
-    } else {
-      real fac[6];
-      uint32_t breaks = 0;
-      culsm::slot_factors<2, 6, Math>(w, d, table, fac, breaks);
-#pragma unroll
-      for (int s = 0; s < 6; ++s)
-#pragma unroll
-        for (int c = 0; c < 2; ++c) out[c] += fac[s] * d[s][c];
-    }
+    culsm::sum_slot_forces<2, 6>(w, d, table, out);
 #pragma unroll
     for (int c = 0; c < 2; ++c)
       culsm::finish_component<culsm::StepEnd::fused_next_initial>(x[c], v[c], out[c], 0.01, 0.05, 0.1, false, 0.0);
@@ -277,22 +255,13 @@ int main() {
     });
   }
   measure("dependent chain: one spring's force factor (sqrt, divide)", iterations, cycles, [&] {
-    spring_chain_kernel<culsm::IeeeMath><<<1, 1>>>(iterations, cycles, rsink);
+    spring_chain_kernel<<<1, 1>>>(iterations, cycles, rsink);
   });
   measure("six independent spring chains (a particle's slots)", iterations, cycles, [&] {
-    spring_ilp_kernel<culsm::IeeeMath><<<1, 1>>>(iterations, cycles, rsink);
+    spring_ilp_kernel<<<1, 1>>>(iterations, cycles, rsink);
   });
   measure("one particle's step arithmetic, 2D, 6 slots (dependent)", iterations, cycles, [&] {
-    particle_chain_kernel<culsm::IeeeMath><<<1, 1>>>(iterations, cycles, rsink);
-  });
-  measure("the same three, unbranched sqrt and divide: one spring", iterations, cycles, [&] {
-    spring_chain_kernel<culsm::UnbranchedMath><<<1, 1>>>(iterations, cycles, rsink);
-  });
-  measure("  six independent springs", iterations, cycles, [&] {
-    spring_ilp_kernel<culsm::UnbranchedMath><<<1, 1>>>(iterations, cycles, rsink);
-  });
-  measure("  one particle's step arithmetic", iterations, cycles, [&] {
-    particle_chain_kernel<culsm::UnbranchedMath><<<1, 1>>>(iterations, cycles, rsink);
+    particle_chain_kernel<<<1, 1>>>(iterations, cycles, rsink);
   });
   check(cudaGetLastError(), "launch");
   return 0;

@@ -29,13 +29,9 @@ add_executable(culsm_tests
 )
 target_link_libraries(culsm_tests PRIVATE culsm_core GTest::gtest_main)
 # The GPU tests call the CUDA runtime themselves (e.g. to fill the card before loading a scene).
-# The resident step's square root and division against the device's own, in a kernel of its own.
 if(CULSM_HAVE_CUDA)
-  enable_language(CUDA)
-  target_sources(culsm_tests PRIVATE test_unbranched_math.cu)
   target_compile_definitions(culsm_tests PRIVATE CULSM_TEST_CUDA_RUNTIME=1)
 endif()
-target_compile_options(culsm_tests PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow>
-                                           $<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-Wall,-Wextra>)
+target_compile_options(culsm_tests PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
 include(GoogleTest)
 gtest_discover_tests(culsm_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)

@@ -226,40 +226,16 @@ CULSM_HD real separation(const KernelData<D>& p, int c, int64_t j, real xi, real
 
 // One slot's spring at separation d (word w, parameter sets in `table`): the force factor, with
 // F = factor * d, and in `breaks` whether it breaks in this evaluation (the other end decides
-// the same from the same r2). `math`: the square root's and division's (spring_law.hpp).
-template <int D, class Math = IeeeMath>
-CULSM_HD real slot_factor(int32_t w, const real d[D], const SlotParams* table, bool& breaks, Math&& math = Math{}) {
+// the same from the same r2).
+template <int D>
+CULSM_HD real slot_factor(int32_t w, const real d[D], const SlotParams* table, bool& breaks) {
   const SlotParams sp = table[w & kSlotTypeMask];
   const real code = (w & kSlotBroken) ? real(0) : sp.code;
   real r2 = 0;
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) r2 += d[c] * d[c];
   breaks = next_cutoff_code(code, r2) != code;
-  return spring_force_factor(sp.k, sp.r0, code, r2, math);
-}
-
-// The force factors of K slots (words w, separations d) with `math`'s square roots and
-// divisions; where one of those is not known exact (Math::exact false afterwards), all K again
-// with IEEE's. So the factors are always IEEE's bits, and with UnbranchedMath the K springs'
-// arithmetic has no branch inside it to keep them from overlapping.
-template <int D, int K, class Math>
-CULSM_HD void slot_factors(const int32_t w[K], const real d[K][D], const SlotParams* table, real fac[K],
-                           uint32_t& breaks) {
-  Math math;
-  breaks = 0;
-  CULSM_UNROLL
-  for (int k = 0; k < K; ++k) {
-    bool broken = false;
-    fac[k] = slot_factor<D>(w[k], d[k], table, broken, math);
-    if (broken) breaks |= 1u << k;
-  }
-  if (!math.exact) {
-    CULSM_UNROLL
-    for (int k = 0; k < K; ++k) {
-      bool broken = false;
-      fac[k] = slot_factor<D>(w[k], d[k], table, broken);
-    }
-  }
+  return spring_force_factor(sp.k, sp.r0, code, r2);
 }
 
 // The spring force on a particle from its W slots, summed in slot order (the rounding every

@@ -39,25 +39,10 @@ CULSM_HD real next_cutoff_code(real code, real r2) { return (code > real(0) && r
 // Written as K (r - R0) / r, the same rounding as LAMMPS bond_style harmonic with K_lammps = K / 2.
 // Branch-free: the factor is computed and then selected, so a disengaged spring with r = 0
 // (coincident particles) yields 0, never NaN.
-// `math` does its square root and division: IeeeMath (sqrt and /) on every backend, or, in a
-// CUDA kernel, backend/cuda/unbranched_math.cuh's UnbranchedMath, the same bits without a branch.
-template <class Math>
-CULSM_HD real spring_force_factor(real k, real r0, real code, real r2, Math& math) {
-  const real r = math.sqrt_rn(r2);
-  const real f = math.div_rn(k * (r - r0), r);
-  return engaged(code, r2) ? f : real(0);
-}
-
-// IEEE round-to-nearest square root and division, the rounding every backend shares.
-struct IeeeMath {
-  static constexpr bool exact = true;
-  CULSM_HD real sqrt_rn(real a) const { return ::sqrt(a); }
-  CULSM_HD real div_rn(real a, real b) const { return a / b; }
-};
-
 CULSM_HD real spring_force_factor(real k, real r0, real code, real r2) {
-  IeeeMath math;
-  return spring_force_factor(k, r0, code, r2, math);
+  const real r = sqrt(r2);
+  const real f = k * (r - r0) / r;
+  return engaged(code, r2) ? f : real(0);
 }
 
 // Spring energy. Irreversible styles: K (r - R0)^2 / 2 while engaged. The reversible style follows

@@ -19,7 +19,6 @@
 #include "backend/backend.hpp"
 #include "backend/device_arrays.hpp"
 #include "backend/cuda/cluster_launch.hpp"
-#include "backend/cuda/unbranched_math.cuh"
 #include "backend/kernel_data.hpp"
 #include "io/errors.hpp"
 
@@ -115,23 +114,19 @@ __global__ void __launch_bounds__(kPersistentBlock) persistent_batch_kernel(Kern
 // compiled width): each lane keeps its particle's position, velocity and type data, and its own
 // slots' words, in registers for the whole batch, and the parameter sets in shared memory, so a
 // step reads only the neighbours' positions and writes its own. Lane q of a particle evaluates
-// slots q, q + G, ... A spring's float64 square root and division take 110 ns as a dependent
-// chain, and with nvcc's sqrt and / a thread's springs run one after another (the compiler does
-// not overlap them across their slow-path branches: bench/RESULTS.md, thirteenth session), which
-// 12k particles, four warps an SM, cannot hide. So `Math` is UnbranchedMath (the same fast paths
-// without the branches, IEEE's bits, falling back to sqrt and / where it cannot vouch for them:
-// slot_factors), and more lanes split the chain further. The cluster step and the one-lane
-// kernel for scenes the unbranched one's registers cannot hold run IeeeMath: sum_slot_forces.
-// With G > 1 the products reach every lane by shuffles, summed in slot order; every lane runs
-// finish_component on the same values and lane 0 stores. Same arithmetic in the same order as
-// fused_batch_body (finish_component, sum_slot_forces' order), so the same bits for every G and
-// Math. Two kernels run it, differing in how positions travel between steps (`Exchange`) and in
-// the barrier between steps:
+// slots q, q + G, ...: at one lane per particle a step waits for each of its springs in turn
+// (a square root and a division in float64, 110 ns each, which the compiler does not overlap
+// across their slow-path branches: bench/RESULTS.md, thirteenth session), and 12k particles
+// leave an SM four warps to hide that. With G > 1 the products reach every lane by shuffles,
+// summed in slot order; every lane runs finish_component on the same values and lane 0 stores.
+// Same arithmetic in the same order as fused_batch_body (finish_component, sum_slot_forces), so
+// the same bits for every G. Two kernels run it, differing in how positions travel between steps
+// (`Exchange`) and in the barrier between steps:
 //   bind(k, j)          the lane's k-th slot's neighbour is particle j (once per batch);
 //   publish(c, x)       this particle's component c into the buffer the next step reads;
 //   read(k, c, w)       the neighbour's component c in the buffer this step reads (w: the word);
 //   flip()              the buffer written becomes the one read.
-template <int D, int W, int G, class Math, class Exchange, class Barrier>
+template <int D, int W, int G, class Exchange, class Barrier>
 __device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets, bool mine, int32_t i, int q,
                                Exchange& ex, Barrier barrier) {
   static_assert(32 % G == 0, "a particle's lanes lie in one warp");
@@ -173,8 +168,7 @@ __device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets
   const auto force = [&](real out[D]) {
     CULSM_UNROLL
     for (int c = 0; c < D; ++c) out[c] = 0;
-    if constexpr (std::is_same_v<Math, IeeeMath>) {  // the cluster step: sum_slot_forces fits its 80 registers
-      static_assert(G == 1, "IEEE arithmetic at one lane per particle");
+    if constexpr (G == 1) {
       real d[W][D];
       CULSM_UNROLL
       for (int slot = 0; slot < W; ++slot) {
@@ -185,34 +179,20 @@ __device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets
       CULSM_UNROLL
       for (int slot = 0; slot < W; ++slot)
         if ((breaks >> slot) & 1u) w[slot] |= kSlotBroken;
-      return;
-    }
-    real d[K][D], fac[K];
-    uint32_t breaks = 0;
-    if (mine) {
-      CULSM_UNROLL
-      for (int k = 0; k < K; ++k) {
-        CULSM_UNROLL
-        for (int c = 0; c < D; ++c) d[k][c] = has(k) ? ex.read(k, c, w[k]) - x[c] : real(c == 0);
-      }
-      slot_factors<D, K, Math>(w, d, table, fac, breaks);
-      CULSM_UNROLL
-      for (int k = 0; k < K; ++k)
-        if ((breaks >> k) & 1u) w[k] |= kSlotBroken;
-    }
-    if constexpr (G == 1) {
-      CULSM_UNROLL
-      for (int slot = 0; slot < W; ++slot) {  // sum_slot_forces' order
-        CULSM_UNROLL
-        for (int c = 0; c < D; ++c) out[c] += fac[slot] * d[slot][c];
-      }
     } else {
       real prod[K][D] = {};
       if (mine) {
         CULSM_UNROLL
         for (int k = 0; k < K; ++k) {
+          if (!has(k)) continue;
+          real d[D];
           CULSM_UNROLL
-          for (int c = 0; c < D; ++c) prod[k][c] = fac[k] * d[k][c];
+          for (int c = 0; c < D; ++c) d[c] = ex.read(k, c, w[k]) - x[c];
+          bool broken = false;
+          const real fac = slot_factor<D>(w[k], d, table, broken);  // sum_slot_forces' per-slot body
+          if (broken) w[k] |= kSlotBroken;
+          CULSM_UNROLL
+          for (int c = 0; c < D; ++c) prod[k][c] = fac * d[c];
         }
       }
       CULSM_UNROLL
@@ -289,7 +269,7 @@ struct GlobalExchange {
 // strided kernel goes back to L2, one dependent round trip after another; at 12k-47k particles
 // those, not bandwidth, are the step. (A point-to-point ordering among neighbouring blocks was
 // slower at 12k and 47k: bench/RESULTS.md, eleventh session.)
-template <int D, int W, int G, class Math>
+template <int D, int W, int G>
 __global__ void __launch_bounds__(kPersistentBlock)
     resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
   namespace cg = cooperative_groups;
@@ -299,7 +279,7 @@ __global__ void __launch_bounds__(kPersistentBlock)
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
   GlobalExchange<D, W> ex(p, i);
-  resident_batch<D, W, G, Math>(p, nsteps, nsets, mine, i, static_cast<int>(thread % G), ex, [&grid] { grid.sync(); });
+  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, static_cast<int>(thread % G), ex, [&grid] { grid.sync(); });
 }
 
 // The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
@@ -369,7 +349,7 @@ __global__ void __launch_bounds__(kClusterMaxThreads, 1)
   ClusterExchange<D, W> ex{pos, blockDim.x, threadIdx.x, magic};
   // The first barrier also waits for every block to run: its shared memory is reachable only
   // then; the third and fourth keep each block's until the others' last reads are done.
-  resident_batch<D, W, 1, IeeeMath>(p, nsteps, nsets, mine, i, 0, ex, [&cluster] { cluster.sync(); });
+  resident_batch<D, W, 1>(p, nsteps, nsets, mine, i, 0, ex, [&cluster] { cluster.sync(); });
 #endif
 }
 
@@ -652,7 +632,6 @@ class CudaBackend final : public Backend {
     const std::string shape = cluster_.blocks > 0 ? " (" + std::to_string(cluster_.blocks) + " blocks of " +
                                                         std::to_string(cluster_.threads) + " threads)"
                               : lanes_ > 1 ? " (" + std::to_string(lanes_) + " threads per particle)"
-                              : ieee_lane_ ? " (1 thread per particle, IEEE square roots and divisions)"
                                            : "";
     return describe() + shape + ": " + gib(free_bytes_) + " of " + gib(total_bytes_) + " GiB free, the scene needs " +
            gib(needed_bytes_) + " GiB";
@@ -673,7 +652,6 @@ class CudaBackend final : public Backend {
     cluster_ = ClusterShape{};
     if (fused_ && !mixed_ && clusters_ && step_ == StepChoice::cluster) cluster_ = fit_cluster();
     const bool resident_asked = step_ == StepChoice::resident || step_ == StepChoice::cluster;
-    ieee_lane_ = false;
     lanes_ = cluster_.blocks > 0 ? 1
              : cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) ? fit_lanes()
                                                                                                   : 0;
@@ -992,8 +970,7 @@ class CudaBackend final : public Backend {
   // Threads per particle of the resident batch for the loaded scene: the most of kResidentLanes
   // whose grid is at most kResidentBlocksPerSm blocks per SM (or, with --lanes N, at most N), of
   // those the card holds co-resident (a cooperative launch needs that), with a compiled width;
-  // 0 where none is. At one lane, where the unbranched kernel's registers leave too few blocks
-  // per SM, the IEEE one (ieee_lane_), which holds about 1.7x the particles.
+  // 0 where none is.
   int fit_lanes() {
     int lanes = 0;
     dispatch([&](auto p) {
@@ -1006,30 +983,14 @@ class CudaBackend final : public Backend {
             if (lanes > 0 || (max_lanes_ > 0 ? g > max_lanes_ : wide)) continue;
             with_lanes(g, [&](auto l) {
               constexpr int G = decltype(l)::value;
-              const auto holds = [&](const void* kernel) {
-                return resident_blocks_for(p.n, G) <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_;
-              };
-              if (holds(resident_kernel<D, W, G>(false))) {
-                lanes = G;
-              } else if (G == 1 && holds(resident_kernel<D, W, 1>(true))) {
-                lanes = 1;
-                ieee_lane_ = true;
-              }
+              const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>);
+              if (resident_blocks_for(p.n, G) <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_) lanes = G;
             });
           }
         }
       });
     });
     return lanes;
-  }
-
-  // The resident batch's kernel at G lanes: square roots and divisions unbranched, or (G = 1,
-  // `ieee`) IEEE's with their branches.
-  template <int D, int W, int G>
-  static const void* resident_kernel(bool ieee) {
-    if constexpr (G == 1)
-      if (ieee) return reinterpret_cast<const void*>(resident_batch_kernel<D, W, 1, IeeeMath>);
-    return reinterpret_cast<const void*>(resident_batch_kernel<D, W, G, UnbranchedMath>);
   }
 
   template <class Fn>
@@ -1099,7 +1060,7 @@ class CudaBackend final : public Backend {
         with_lanes(lanes_, [&](auto lanes) {
           constexpr int G = decltype(lanes)::value;
           void* args[] = {&p, &nsteps, &nsets};
-          CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(resident_kernel<D, W, G>(ieee_lane_),
+          CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>),
                                                        static_cast<int>(resident_blocks_for(p.n, G)), kPersistentBlock,
                                                        args, 0, stream_));
         });
@@ -1192,7 +1153,6 @@ class CudaBackend final : public Backend {
   ClusterShape cluster_;      // the cluster step's launch (StepChoice::cluster); blocks = 0: not run
   int max_lanes_;             // --lanes: the most threads per particle fit_lanes may choose; 0: auto
   int lanes_ = 0;             // threads per particle of the resident batch (state in registers); 0: none
-  bool ieee_lane_ = false;    // lanes_ = 1 on the IEEE-arithmetic kernel (fit_lanes)
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
