@@ -987,8 +987,9 @@ class CudaBackend final : public Backend {
         constexpr int W = decltype(width)::value;
         if constexpr (W > 0) {
           for (const int g : kResidentLanes) {
+            if (lanes > 0) break;  // the most that fits, found
             const bool wide = g > 1 && resident_blocks_for(p.n, g) > int64_t{kResidentBlocksPerSm} * sms_;
-            if (lanes > 0 || (max_lanes_ > 0 ? g > max_lanes_ : wide)) continue;
+            if (max_lanes_ > 0 ? g > max_lanes_ : wide) continue;
             with_lanes(g, [&](auto l) {
               constexpr int G = decltype(l)::value;
               const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>);
