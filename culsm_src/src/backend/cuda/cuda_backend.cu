@@ -48,22 +48,15 @@ int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / k
 int64_t persistent_blocks_for(int64_t n) { return (n + kPersistentBlock - 1) / kPersistentBlock; }
 
 // Threads per particle the resident batch is compiled for, most first (resident_batch). More
-// lanes cut each thread's chain of springs, but past about 3 blocks per SM the grid barrier and
-// the SMs' issue slots cost more than that saves; and the barrier costs by blocks, so more lanes
-// run in 256-thread blocks (one lane in 128: its scenes are the largest, and 256 was slower
-// there). Steady us per step at 8 / 4 / 2 lanes in blocks of 256, against 128 (H200, fourteenth
-// session, bench/RESULTS.md): 6k 1.87 / 2.30 / 2.83 against 1.98 / 2.30 / 2.79; 12k 2.25 / 2.41
-// / 2.83 against 2.83 / 2.48 / 2.88; 24k - / 2.83 / 3.07 against - / 3.50 / 3.01; 47k, 2 lanes
-// 3.32-3.40 against 4.12, and one lane 3.67 (128) against 3.98 (256). So `auto` takes the most
-// lanes whose grid is at most kResidentBlocksPerSm blocks per SM (the fastest at each of those
-// sizes); --lanes N the most up to N that the card holds co-resident.
+// lanes cut each thread's chain of springs, but past about 3 blocks of 128 threads per SM the
+// grid barrier and the SMs' issue slots cost more than that saves. Steady us per step at 8 / 4 /
+// 2 / 1 lanes (H200, thirteenth session, bench/RESULTS.md): 6k 1.98 / 2.30 / 2.79 / 3.27, 12k
+// 2.83 / 2.48 / 2.88 / 3.24, 24k - / 3.50 / 3.01 / 3.36, 47k - / - / 4.12 / 3.67. So `auto`
+// takes the most lanes whose grid is at most kResidentBlocksPerSm blocks per SM (the fastest
+// at each of those sizes); --lanes N the most up to N that the card holds co-resident.
 constexpr int kResidentLanes[] = {8, 4, 2, 1};
 constexpr int kResidentBlocksPerSm = 3;
-constexpr int resident_block(int lanes) { return lanes > 1 ? 2 * kPersistentBlock : kPersistentBlock; }
-static_assert(resident_block(2) <= 1024, "CULSM_PERSISTENT_BLOCK: at most 512 (the resident batch doubles it)");
-int64_t resident_blocks_for(int64_t n, int lanes) {
-  return (n * lanes + resident_block(lanes) - 1) / resident_block(lanes);
-}
+int64_t resident_blocks_for(int64_t n, int lanes) { return persistent_blocks_for(n * lanes); }
 
 template <int D>
 __global__ void spring_kernel(KernelData<D> p) {
@@ -277,7 +270,7 @@ struct GlobalExchange {
 // those, not bandwidth, are the step. (A point-to-point ordering among neighbouring blocks was
 // slower at 12k and 47k: bench/RESULTS.md, eleventh session.)
 template <int D, int W, int G>
-__global__ void __launch_bounds__(resident_block(G))
+__global__ void __launch_bounds__(kPersistentBlock)
     resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
   namespace cg = cooperative_groups;
   const cg::grid_group grid = cg::this_grid();
@@ -964,13 +957,12 @@ class CudaBackend final : public Backend {
     with_width(p.width, [&](auto width) { enqueue_batch<D, decltype(width)::value>(p, nsteps); });
   }
 
-  // Blocks of `threads` threads of `kernel` (each kernel always launched with the same) one SM
-  // holds at once, asked once per kernel.
-  int blocks_per_sm(const void* kernel, int threads = kPersistentBlock) {
+  // Blocks of kPersistentBlock threads of `kernel` one SM holds at once, asked once per kernel.
+  int blocks_per_sm(const void* kernel) {
     const auto it = blocks_per_sm_.find(kernel);
     if (it != blocks_per_sm_.end()) return it->second;
     int per_sm = 0;
-    CULSM_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, threads, 0));
+    CULSM_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kPersistentBlock, 0));
     blocks_per_sm_.emplace(kernel, per_sm);
     return per_sm;
   }
@@ -987,14 +979,12 @@ class CudaBackend final : public Backend {
         constexpr int W = decltype(width)::value;
         if constexpr (W > 0) {
           for (const int g : kResidentLanes) {
-            if (lanes > 0) break;  // the most that fits, found
             const bool wide = g > 1 && resident_blocks_for(p.n, g) > int64_t{kResidentBlocksPerSm} * sms_;
-            if (max_lanes_ > 0 ? g > max_lanes_ : wide) continue;
+            if (lanes > 0 || (max_lanes_ > 0 ? g > max_lanes_ : wide)) continue;
             with_lanes(g, [&](auto l) {
               constexpr int G = decltype(l)::value;
               const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>);
-              const int per_sm = blocks_per_sm(kernel, resident_block(G));
-              if (resident_blocks_for(p.n, G) <= static_cast<int64_t>(per_sm) * sms_) lanes = G;
+              if (resident_blocks_for(p.n, G) <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_) lanes = G;
             });
           }
         }
@@ -1071,7 +1061,7 @@ class CudaBackend final : public Backend {
           constexpr int G = decltype(lanes)::value;
           void* args[] = {&p, &nsteps, &nsets};
           CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>),
-                                                       static_cast<int>(resident_blocks_for(p.n, G)), resident_block(G),
+                                                       static_cast<int>(resident_blocks_for(p.n, G)), kPersistentBlock,
                                                        args, 0, stream_));
         });
         return;
