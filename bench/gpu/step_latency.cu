@@ -7,7 +7,8 @@
 //   - cluster.sync() alone, clusters of 1-16 blocks (the cluster step's barrier);
 //   - cluster exchange: 6 distributed-shared-memory loads from the next block, a store, the
 //     barrier (the cluster step without its arithmetic);
-//   - grid.sync() alone, the resident step's grids at 3k, 12k and 47k particles;
+//   - grid.sync() alone on the resident step's grids (3k-47k particles), and the release/acquire
+//     barriers of backend/cuda/grid_barrier.cuh on the same grids;
 //   - dependent load chains: shared memory, another block's shared memory, L2 (a step's loads);
 //   - one spring's force factor (square root and division in float64, --fmad=false as in the
 //     engine) as a dependent chain, six independent ones (a particle's slots), and one
@@ -19,8 +20,10 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <utility>
 
 #include "backend/cuda/cluster_launch.hpp"
+#include "backend/cuda/grid_barrier.cuh"
 #include "backend/kernel_data.hpp"
 #include "physics/spring_law.hpp"
 
@@ -46,6 +49,16 @@ __global__ void sync_kernel(int64_t iterations, long long* cycles) {
   group.sync();
   const long long start = clock64();
   for (int64_t k = 0; k < iterations; ++k) group.sync();
+  if (blockIdx.x == 0 && threadIdx.x == 0) *cycles = clock64() - start;
+}
+
+// A grid barrier of grid_barrier.cuh alone.
+template <class Barrier>
+__global__ void barrier_kernel(int64_t iterations, long long* cycles, unsigned* count) {
+  Barrier barrier{count};
+  barrier();
+  const long long start = clock64();
+  for (int64_t k = 0; k < iterations; ++k) barrier();
   if (blockIdx.x == 0 && threadIdx.x == 0) *cycles = clock64() - start;
 }
 
@@ -237,13 +250,30 @@ int main() {
     }
   }
   int64_t grid_iterations = 20000;
-  for (const int blocks : {24, 94, 368}) {  // the resident step's grids at 3k, 12k, 47k (128 threads)
+  unsigned* count = nullptr;
+  check(cudaMalloc(&count, culsm::kGridBarrierWords * sizeof(unsigned)), "cudaMalloc");
+  // The resident step's grids: one lane in blocks of 128 at 3k, 12k, 47k; 2-8 lanes in blocks of
+  // 256 (375 blocks: 8 lanes at 12k, 4 at 24k, 2 at 47k).
+  const int grids[][2] = {{24, 128}, {94, 128}, {368, 128}, {132, 256}, {188, 256}, {375, 256}};
+  for (const auto& g : grids) {
+    const int blocks = g[0], threads = g[1];
     void* args[] = {&grid_iterations, &cycles};
-    std::snprintf(what, sizeof what, "grid.sync, %d blocks x 128 threads", blocks);
+    std::snprintf(what, sizeof what, "grid.sync, %d blocks x %d threads", blocks, threads);
     measure(what, grid_iterations, cycles, [&] {
-      check(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(sync_kernel<false>), blocks, 128, args),
+      check(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(sync_kernel<false>), blocks, threads, args),
             "cudaLaunchCooperativeKernel");
     });
+    const std::pair<const char*, const void*> barriers[] = {
+        {"CountBarrier", reinterpret_cast<const void*>(barrier_kernel<culsm::CountBarrier>)},
+        {"FlagBarrier", reinterpret_cast<const void*>(barrier_kernel<culsm::FlagBarrier>)}};
+    for (const auto& barrier : barriers) {
+      void* bargs[] = {&grid_iterations, &cycles, &count};
+      std::snprintf(what, sizeof what, "%s, %d blocks x %d threads", barrier.first, blocks, threads);
+      measure(what, grid_iterations, cycles, [&] {
+        check(cudaMemset(count, 0, culsm::kGridBarrierWords * sizeof(unsigned)), "cudaMemset");
+        check(cudaLaunchCooperativeKernel(barrier.second, blocks, threads, bargs), "cudaLaunchCooperativeKernel");
+      });
+    }
   }
   const char* chains[] = {"dependent load chain: shared memory", "dependent load chain: another block's shared memory",
                           "dependent load chain: L2 (ld.global.cg)",

@@ -19,6 +19,7 @@
 #include "backend/backend.hpp"
 #include "backend/device_arrays.hpp"
 #include "backend/cuda/cluster_launch.hpp"
+#include "backend/cuda/grid_barrier.cuh"
 #include "backend/kernel_data.hpp"
 #include "io/errors.hpp"
 
@@ -48,15 +49,22 @@ int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / k
 int64_t persistent_blocks_for(int64_t n) { return (n + kPersistentBlock - 1) / kPersistentBlock; }
 
 // Threads per particle the resident batch is compiled for, most first (resident_batch). More
-// lanes cut each thread's chain of springs, but past about 3 blocks of 128 threads per SM the
-// grid barrier and the SMs' issue slots cost more than that saves. Steady us per step at 8 / 4 /
-// 2 / 1 lanes (H200, thirteenth session, bench/RESULTS.md): 6k 1.98 / 2.30 / 2.79 / 3.27, 12k
-// 2.83 / 2.48 / 2.88 / 3.24, 24k - / 3.50 / 3.01 / 3.36, 47k - / - / 4.12 / 3.67. So `auto`
-// takes the most lanes whose grid is at most kResidentBlocksPerSm blocks per SM (the fastest
-// at each of those sizes); --lanes N the most up to N that the card holds co-resident.
+// lanes cut each thread's chain of springs, but past about 3 blocks per SM the grid barrier and
+// the SMs' issue slots cost more than that saves; and the barrier costs by blocks, so more lanes
+// run in 256-thread blocks (one lane in 128: its scenes are the largest, and 256 was slower
+// there). Steady us per step at 8 / 4 / 2 lanes in blocks of 256, against 128 (H200, fourteenth
+// session, bench/RESULTS.md): 6k 1.87 / 2.30 / 2.83 against 1.98 / 2.30 / 2.79; 12k 2.25 / 2.41
+// / 2.83 against 2.83 / 2.48 / 2.88; 24k - / 2.83 / 3.07 against - / 3.50 / 3.01; 47k, 2 lanes
+// 3.32-3.40 against 4.12, and one lane 3.67 (128) against 3.98 (256). So `auto` takes the most
+// lanes whose grid is at most kResidentBlocksPerSm blocks per SM (the fastest at each of those
+// sizes); --lanes N the most up to N that the card holds co-resident.
 constexpr int kResidentLanes[] = {8, 4, 2, 1};
 constexpr int kResidentBlocksPerSm = 3;
-int64_t resident_blocks_for(int64_t n, int lanes) { return persistent_blocks_for(n * lanes); }
+constexpr int resident_block(int lanes) { return lanes > 1 ? 2 * kPersistentBlock : kPersistentBlock; }
+static_assert(resident_block(2) <= 1024, "CULSM_PERSISTENT_BLOCK: at most 512 (the resident batch doubles it)");
+int64_t resident_blocks_for(int64_t n, int lanes) {
+  return (n * lanes + resident_block(lanes) - 1) / resident_block(lanes);
+}
 
 template <int D>
 __global__ void spring_kernel(KernelData<D> p) {
@@ -269,17 +277,31 @@ struct GlobalExchange {
 // strided kernel goes back to L2, one dependent round trip after another; at 12k-47k particles
 // those, not bandwidth, are the step. (A point-to-point ordering among neighbouring blocks was
 // slower at 12k and 47k: bench/RESULTS.md, eleventh session.)
+// The barrier between its steps: grid.sync() (CULSM_GRID_BARRIER 0, the default), or one of
+// grid_barrier.cuh's on `barrier_words` (1: CountBarrier, 2: FlagBarrier), a build-time knob
+// for timing them in the engine.
+#ifndef CULSM_GRID_BARRIER
+#define CULSM_GRID_BARRIER 0
+#endif
+static_assert(CULSM_GRID_BARRIER >= 0 && CULSM_GRID_BARRIER <= 2, "CULSM_GRID_BARRIER: 0, 1 or 2");
 template <int D, int W, int G>
-__global__ void __launch_bounds__(kPersistentBlock)
-    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
-  namespace cg = cooperative_groups;
-  const cg::grid_group grid = cg::this_grid();
+__global__ void __launch_bounds__(resident_block(G))
+    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets, unsigned* barrier_words) {
   const uint32_t thread = blockIdx.x * blockDim.x + threadIdx.x;
   const uint32_t ui = thread / G;
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
   GlobalExchange<D, W> ex(p, i);
-  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, static_cast<int>(thread % G), ex, [&grid] { grid.sync(); });
+  const int q = static_cast<int>(thread % G);
+#if CULSM_GRID_BARRIER == 0
+  (void)barrier_words;
+  const cooperative_groups::grid_group grid = cooperative_groups::this_grid();
+  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, q, ex, [&grid] { grid.sync(); });
+#elif CULSM_GRID_BARRIER == 1
+  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, q, ex, CountBarrier{barrier_words});
+#else
+  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, q, ex, FlagBarrier{barrier_words});
+#endif
 }
 
 // The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
@@ -657,6 +679,7 @@ class CudaBackend final : public Backend {
                                                                                                   : 0;
     persistent_ = lanes_ > 0 || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
     check_fits();
+    barrier_words_.resize(lanes_ > 0 && CULSM_GRID_BARRIER != 0 ? kGridBarrierWords : 0);
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
       x_[c].upload(sys.x[c], stream_);
@@ -957,12 +980,13 @@ class CudaBackend final : public Backend {
     with_width(p.width, [&](auto width) { enqueue_batch<D, decltype(width)::value>(p, nsteps); });
   }
 
-  // Blocks of kPersistentBlock threads of `kernel` one SM holds at once, asked once per kernel.
-  int blocks_per_sm(const void* kernel) {
+  // Blocks of `threads` threads of `kernel` (each kernel always launched with the same) one SM
+  // holds at once, asked once per kernel.
+  int blocks_per_sm(const void* kernel, int threads = kPersistentBlock) {
     const auto it = blocks_per_sm_.find(kernel);
     if (it != blocks_per_sm_.end()) return it->second;
     int per_sm = 0;
-    CULSM_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kPersistentBlock, 0));
+    CULSM_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, threads, 0));
     blocks_per_sm_.emplace(kernel, per_sm);
     return per_sm;
   }
@@ -979,12 +1003,14 @@ class CudaBackend final : public Backend {
         constexpr int W = decltype(width)::value;
         if constexpr (W > 0) {
           for (const int g : kResidentLanes) {
+            if (lanes > 0) break;  // the most that fits, found
             const bool wide = g > 1 && resident_blocks_for(p.n, g) > int64_t{kResidentBlocksPerSm} * sms_;
-            if (lanes > 0 || (max_lanes_ > 0 ? g > max_lanes_ : wide)) continue;
+            if (max_lanes_ > 0 ? g > max_lanes_ : wide) continue;
             with_lanes(g, [&](auto l) {
               constexpr int G = decltype(l)::value;
               const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>);
-              if (resident_blocks_for(p.n, G) <= static_cast<int64_t>(blocks_per_sm(kernel)) * sms_) lanes = G;
+              const int per_sm = blocks_per_sm(kernel, resident_block(G));
+              if (resident_blocks_for(p.n, G) <= static_cast<int64_t>(per_sm) * sms_) lanes = G;
             });
           }
         }
@@ -1059,9 +1085,12 @@ class CudaBackend final : public Backend {
         int nsets = static_cast<int>(slots_.params.size());
         with_lanes(lanes_, [&](auto lanes) {
           constexpr int G = decltype(lanes)::value;
-          void* args[] = {&p, &nsteps, &nsets};
+          unsigned* words = barrier_words_.get();
+          void* args[] = {&p, &nsteps, &nsets, &words};
+          if (CULSM_GRID_BARRIER != 0)
+            CULSM_CUDA_CHECK(cudaMemsetAsync(words, 0, kGridBarrierWords * sizeof(unsigned), stream_));
           CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>),
-                                                       static_cast<int>(resident_blocks_for(p.n, G)), kPersistentBlock,
+                                                       static_cast<int>(resident_blocks_for(p.n, G)), resident_block(G),
                                                        args, 0, stream_));
         });
         return;
@@ -1164,6 +1193,7 @@ class CudaBackend final : public Backend {
   PinnedArray<real> inspect_host_;               // their copies
   PinnedArray<unsigned long long> first_host_;
   DeviceBuffer<int64_t> anchor_dev_;
+  DeviceBuffer<unsigned> barrier_words_;         // the resident batch's grid barrier (CULSM_GRID_BARRIER)
   std::vector<Segment> table_parts_;
   std::vector<BlockRange> spring_blocks_, particle_blocks_;
   std::vector<size_t> spring_first_, particle_first_;  // per part: its first block (and one past the last part)
