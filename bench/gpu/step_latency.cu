@@ -8,7 +8,7 @@
 //   - cluster exchange: 6 distributed-shared-memory loads from the next block, a store, the
 //     barrier (the cluster step without its arithmetic);
 //   - grid.sync() alone on the resident step's grids (3k-47k particles), and the release/acquire
-//     barriers of backend/cuda/grid_barrier.cuh on the same grids;
+//     barriers of grid_barrier.cuh on the same grids;
 //   - dependent load chains: shared memory, another block's shared memory, L2 (a step's loads);
 //   - one spring's force factor (square root and division in float64, --fmad=false as in the
 //     engine) as a dependent chain, six independent ones (a particle's slots), and one
@@ -23,8 +23,8 @@
 #include <utility>
 
 #include "backend/cuda/cluster_launch.hpp"
-#include "backend/cuda/grid_barrier.cuh"
 #include "backend/kernel_data.hpp"
+#include "grid_barrier.cuh"
 #include "physics/spring_law.hpp"
 
 namespace cg = cooperative_groups;

@@ -19,7 +19,6 @@
 #include "backend/backend.hpp"
 #include "backend/device_arrays.hpp"
 #include "backend/cuda/cluster_launch.hpp"
-#include "backend/cuda/grid_barrier.cuh"
 #include "backend/kernel_data.hpp"
 #include "io/errors.hpp"
 
@@ -277,31 +276,17 @@ struct GlobalExchange {
 // strided kernel goes back to L2, one dependent round trip after another; at 12k-47k particles
 // those, not bandwidth, are the step. (A point-to-point ordering among neighbouring blocks was
 // slower at 12k and 47k: bench/RESULTS.md, eleventh session.)
-// The barrier between its steps: grid.sync() (CULSM_GRID_BARRIER 0, the default), or one of
-// grid_barrier.cuh's on `barrier_words` (1: CountBarrier, 2: FlagBarrier), a build-time knob
-// for timing them in the engine.
-#ifndef CULSM_GRID_BARRIER
-#define CULSM_GRID_BARRIER 0
-#endif
-static_assert(CULSM_GRID_BARRIER >= 0 && CULSM_GRID_BARRIER <= 2, "CULSM_GRID_BARRIER: 0, 1 or 2");
 template <int D, int W, int G>
 __global__ void __launch_bounds__(resident_block(G))
-    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets, unsigned* barrier_words) {
+    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
+  namespace cg = cooperative_groups;
+  const cg::grid_group grid = cg::this_grid();
   const uint32_t thread = blockIdx.x * blockDim.x + threadIdx.x;
   const uint32_t ui = thread / G;
   const bool mine = ui < p.n;
   const int32_t i = mine ? static_cast<int32_t>(ui) : 0;
   GlobalExchange<D, W> ex(p, i);
-  const int q = static_cast<int>(thread % G);
-#if CULSM_GRID_BARRIER == 0
-  (void)barrier_words;
-  const cooperative_groups::grid_group grid = cooperative_groups::this_grid();
-  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, q, ex, [&grid] { grid.sync(); });
-#elif CULSM_GRID_BARRIER == 1
-  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, q, ex, CountBarrier{barrier_words});
-#else
-  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, q, ex, FlagBarrier{barrier_words});
-#endif
+  resident_batch<D, W, G>(p, nsteps, nsets, mine, i, static_cast<int>(thread % G), ex, [&grid] { grid.sync(); });
 }
 
 // The cluster step (StepChoice::cluster, Hopper and later): the resident batch with the whole
@@ -679,7 +664,6 @@ class CudaBackend final : public Backend {
                                                                                                   : 0;
     persistent_ = lanes_ > 0 || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
     check_fits();
-    barrier_words_.resize(lanes_ > 0 && CULSM_GRID_BARRIER != 0 ? kGridBarrierWords : 0);
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
       x_[c].upload(sys.x[c], stream_);
@@ -1085,10 +1069,7 @@ class CudaBackend final : public Backend {
         int nsets = static_cast<int>(slots_.params.size());
         with_lanes(lanes_, [&](auto lanes) {
           constexpr int G = decltype(lanes)::value;
-          unsigned* words = barrier_words_.get();
-          void* args[] = {&p, &nsteps, &nsets, &words};
-          if (CULSM_GRID_BARRIER != 0)
-            CULSM_CUDA_CHECK(cudaMemsetAsync(words, 0, kGridBarrierWords * sizeof(unsigned), stream_));
+          void* args[] = {&p, &nsteps, &nsets};
           CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>),
                                                        static_cast<int>(resident_blocks_for(p.n, G)), resident_block(G),
                                                        args, 0, stream_));
@@ -1193,7 +1174,6 @@ class CudaBackend final : public Backend {
   PinnedArray<real> inspect_host_;               // their copies
   PinnedArray<unsigned long long> first_host_;
   DeviceBuffer<int64_t> anchor_dev_;
-  DeviceBuffer<unsigned> barrier_words_;         // the resident batch's grid barrier (CULSM_GRID_BARRIER)
   std::vector<Segment> table_parts_;
   std::vector<BlockRange> spring_blocks_, particle_blocks_;
   std::vector<size_t> spring_first_, particle_first_;  // per part: its first block (and one past the last part)

@@ -1,9 +1,10 @@
-// Grid barriers for a cooperative launch (every block co-resident), alternatives to
-// cooperative_groups' grid.sync(), which has each block's thread 0 fence (fence.sc), add to one
-// counter and poll that same counter. These order by release/acquire alone. Shared by the
-// resident step (cuda_backend.cu, -DCULSM_GRID_BARRIER=1 or 2) and the latency tool
-// (bench/gpu/step_latency.cu), so both time the same barrier. `count` points at
-// kGridBarrierWords zeroed words, zeroed again before every launch.
+// Grid barriers for a cooperative launch (every block co-resident), candidates that were timed
+// against cooperative_groups' grid.sync() (each block's thread 0 fences with fence.sc, adds to
+// one counter and polls that same counter): these order by release/acquire alone. Both passed
+// the GPU tests as the resident step's barrier and both were slower there (H200, fifteenth
+// session, bench/RESULTS.md; commit da1ff37 holds the engine's -DCULSM_GRID_BARRIER knob), so
+// only the latency tool (step_latency.cu) keeps them, to time them on other cards. `count`
+// points at kGridBarrierWords zeroed words, zeroed again before every launch.
 #pragma once
 
 #include <cuda/atomic>
