@@ -5,12 +5,14 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "io/data_file.hpp"
 #include "io/errors.hpp"
 #include "io/tokens.hpp"
 #include "model/create_bonds.hpp"
+#include "scenes.hpp"
 #include "support.hpp"
 
 using namespace culsm;
@@ -163,6 +165,54 @@ TEST(Dump, LammpsTextFormatSortedById) {
     EXPECT_EQ(got, id);
   }
   EXPECT_TRUE(std::filesystem::exists(dir + "/d.0"));
+}
+
+// Every column of a dump reads back to the run's own state, bit for bit (shortest round-trip
+// decimals), in 2D (z from the data file, vz 0) and in 3D; the stress columns parse.
+void expect_dump_holds_the_state(const Session& s, const std::string& path) {
+  const std::string text = test::read_file(path);
+  const std::string header = "ITEM: ATOMS id type x y z vx vy vz sxx syy szz sxy sxz syz\n";
+  const size_t rows = text.find(header);
+  ASSERT_NE(rows, std::string::npos) << path;
+  std::map<int64_t, int64_t> index;  // id -> the particle's index in the session
+  for (int64_t i = 0; i < s.sys.n(); ++i) index[s.sys.id[i]] = i;
+  std::istringstream in(text.substr(rows + header.size()));
+  std::string line;
+  int64_t count = 0, last = 0;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    int64_t id = 0;
+    int32_t type = 0;
+    double x[3], v[3], stress[6];
+    ASSERT_TRUE(ls >> id >> type >> x[0] >> x[1] >> x[2] >> v[0] >> v[1] >> v[2]) << line;
+    for (double& c : stress) ASSERT_TRUE(ls >> c) << line;
+    EXPECT_GT(id, last);
+    last = id;
+    const int64_t i = index.at(id);
+    EXPECT_EQ(type, s.sys.type[i]);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ(x[c], s.sys.x[c][i]) << "id " << id << " x" << c;
+      EXPECT_EQ(v[c], c < s.sys.dim ? s.sys.v[c][i] : 0.0) << "id " << id << " v" << c;
+    }
+    ++count;
+  }
+  EXPECT_EQ(count, s.sys.n());
+}
+
+TEST(Dump, EveryColumnReadsBackToTheRunsStateExactly) {
+  const std::string dir = test::scratch_dir("io_dump_columns");
+  const std::string columns = " id type x y z vx vy vz sxx syy szz sxy sxz syz\n";
+  test::write_lattice(test::triangular_lattice(12, 8, 1, 2), dir + "/lat.data");
+  const Session flat = test::run_script("read_data " + dir + "/lat.data\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 0.05 0 0\n"
+                                        "dump " + dir + "/flat.%d 40" + columns + "run 0.1 40\n");
+  ASSERT_EQ(flat.sys.dim, 2);
+  expect_dump_holds_the_state(flat, dir + "/flat.40");
+  test::write_cubic_block(dir + "/cube.data", 6, 4, 3, 0.01);
+  const Session cube = test::run_script("read_data " + dir + "/cube.data\ncreate_bonds 1 1 1 0.9 1.1\n"
+                                        "create_bonds 1 2 1 0.9 1.1\ncreate_bonds 1 3 1 0.9 1.1\nbond 1 leb 1 1 1.04\n"
+                                        "fix 2 0 0 0\nfix 3 0.02 0 0\ndump " + dir + "/cube.%d 40" + columns + "run 0.1 40\n");
+  ASSERT_EQ(cube.sys.dim, 3);
+  expect_dump_holds_the_state(cube, dir + "/cube.40");
 }
 
 TEST(Dump, WrittenInTheBackgroundInStepOrder) {

@@ -6,7 +6,8 @@
 
 namespace culsm {
 namespace {
-// Writer threads: formatting shortest round-trip decimals runs at ~20-50 MB/s per core, far
+// Writer threads: formatting shortest round-trip decimals runs at ~200 MB/s per core (a 47k
+// particle dump of id type x y vx vy, 3.3 MB, costs 17-18 ms of CPU: bench/bench_dump.py), far
 // slower than a GPU produces states, so several dumps are formatted at once. The thread driving
 // the backend keeps a core.
 int writer_count() {

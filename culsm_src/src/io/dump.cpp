@@ -1,6 +1,9 @@
 #include "io/dump.hpp"
 
 #include <algorithm>
+#include <charconv>
+#include <string_view>
+#include <vector>
 
 #include "io/atomic_file.hpp"
 
@@ -50,19 +53,42 @@ void format_dump(const DumpSpec& spec, const DumpFrame& frame, AtomicFile& os) {
   os << "ITEM: ATOMS";
   for (const DumpColumn c : spec.columns) os << ' ' << kNames[static_cast<int>(c)];
   os << '\n';
+  // Each column's array, resolved once; each line is formatted into a buffer with std::to_chars
+  // and appended once (appending value by value, with the column dispatch, cost a fifth of a
+  // dump's time: bench/bench_dump.py).
+  struct Source {
+    const int64_t* id = nullptr;
+    const int32_t* type = nullptr;
+    const real* value = nullptr;  // value[i * stride]: stride 0 for the 0 velocities of 2D's z
+    int64_t stride = 1;
+  };
+  static constexpr real kZero = 0;
+  std::vector<Source> sources;
+  for (const DumpColumn c : spec.columns) {
+    const int ci = static_cast<int>(c);
+    Source src;
+    if (c == DumpColumn::id) src.id = sys.id.data();
+    else if (c == DumpColumn::type) src.type = sys.type.data();
+    else if (c <= DumpColumn::z) src.value = frame.x_of(ci - 2);
+    else if (c <= DumpColumn::vz) {
+      src.value = frame.v_of(ci - 5);
+      if (!src.value) src = Source{nullptr, nullptr, &kZero, 0};
+    } else src.value = (*frame.stress)[ci - 8].data();
+    sources.push_back(src);
+  }
+  // At most 24 characters a double ("-1.2345678901234567e-308"), 20 an integer, and a separator.
+  std::vector<char> line(25 * sources.size() + 1);
+  char* const end = line.data() + line.size();
   for (int64_t i = 0; i < n; ++i) {
-    bool first = true;
-    for (const DumpColumn c : spec.columns) {
-      if (!first) os << ' ';
-      first = false;
-      const int ci = static_cast<int>(c);
-      if (c == DumpColumn::id) os << sys.id[i];
-      else if (c == DumpColumn::type) os << sys.type[i];
-      else if (c <= DumpColumn::z) os << frame.x(ci - 2, i);
-      else if (c <= DumpColumn::vz) os << frame.v(ci - 5, i);
-      else os << (*frame.stress)[ci - 8][i];
+    char* at = line.data();
+    for (const Source& src : sources) {
+      if (at != line.data()) *at++ = ' ';
+      if (src.id) at = std::to_chars(at, end, src.id[i]).ptr;
+      else if (src.type) at = std::to_chars(at, end, src.type[i]).ptr;
+      else at = std::to_chars(at, end, src.value[i * src.stride]).ptr;
     }
-    os << '\n';
+    *at++ = '\n';
+    os << std::string_view(line.data(), static_cast<size_t>(at - line.data()));
   }
 }
 

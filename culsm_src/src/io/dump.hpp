@@ -32,8 +32,11 @@ struct DumpFrame {
   const real* motion = nullptr;
   const std::array<std::vector<real>, 6>* stress = nullptr;  // only for specs with stress columns
 
-  real x(int c, int64_t i) const { return c < sys->dim ? motion[c * sys->n() + i] : sys->x[c][i]; }
-  real v(int c, int64_t i) const { return c < sys->dim ? motion[(sys->dim + c) * sys->n() + i] : real(0); }
+  // Component c of the positions or velocities, one value per particle; nullptr for the
+  // velocities' z of a 2D scene, which is 0.
+  const real* x_of(int c) const { return c < sys->dim ? motion + c * sys->n() : sys->x[c].data(); }
+  const real* v_of(int c) const { return c < sys->dim ? motion + (sys->dim + c) * sys->n() : nullptr; }
+  real x(int c, int64_t i) const { return x_of(c)[i]; }
 };
 
 class AtomicFile;
