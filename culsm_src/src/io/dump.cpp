@@ -43,11 +43,13 @@ void format_dump(const DumpSpec& spec, const DumpFrame& frame, AtomicFile& os) {
   os << (sys.dim == 2 ? "ITEM: BOX BOUNDS ss ss pp\n" : "ITEM: BOX BOUNDS ss ss ss\n");
   for (int d = 0; d < 3; ++d) {
     real lo = sys.box.lo[d], hi = sys.box.hi[d];
-    if (d < sys.dim)
+    if (d < sys.dim) {
+      const real* x = frame.x_of(d);
       for (int64_t i = 0; i < n; ++i) {
-        lo = std::min(lo, frame.x(d, i));
-        hi = std::max(hi, frame.x(d, i));
+        lo = std::min(lo, x[i]);
+        hi = std::max(hi, x[i]);
       }
+    }
     os << lo << ' ' << hi << '\n';
   }
   os << "ITEM: ATOMS";

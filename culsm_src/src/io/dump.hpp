@@ -36,7 +36,6 @@ struct DumpFrame {
   // velocities' z of a 2D scene, which is 0.
   const real* x_of(int c) const { return c < sys->dim ? motion + c * sys->n() : sys->x[c].data(); }
   const real* v_of(int c) const { return c < sys->dim ? motion + (sys->dim + c) * sys->n() : nullptr; }
-  real x(int c, int64_t i) const { return x_of(c)[i]; }
 };
 
 class AtomicFile;
