@@ -167,11 +167,15 @@ TEST(Dump, LammpsTextFormatSortedById) {
   EXPECT_TRUE(std::filesystem::exists(dir + "/d.0"));
 }
 
-// Every column of a dump reads back to the run's own state, bit for bit (shortest round-trip
-// decimals), in 2D (z from the data file, vz 0) and in 3D; the stress columns parse.
+namespace {
+const std::string kAllDumpColumns = "id type x y z vx vy vz sxx syy szz sxy sxz syz";
+
+// Every column of a dump of kAllDumpColumns reads back to the run's own state, bit for bit
+// (shortest round-trip decimals), in 2D (z from the data file, vz 0) and in 3D; the stress
+// columns parse.
 void expect_dump_holds_the_state(const Session& s, const std::string& path) {
   const std::string text = test::read_file(path);
-  const std::string header = "ITEM: ATOMS id type x y z vx vy vz sxx syy szz sxy sxz syz\n";
+  const std::string header = "ITEM: ATOMS " + kAllDumpColumns + "\n";
   const size_t rows = text.find(header);
   ASSERT_NE(rows, std::string::npos) << path;
   std::map<int64_t, int64_t> index;  // id -> the particle's index in the session
@@ -198,10 +202,11 @@ void expect_dump_holds_the_state(const Session& s, const std::string& path) {
   }
   EXPECT_EQ(count, s.sys.n());
 }
+}  // namespace
 
 TEST(Dump, EveryColumnReadsBackToTheRunsStateExactly) {
   const std::string dir = test::scratch_dir("io_dump_columns");
-  const std::string columns = " id type x y z vx vy vz sxx syy szz sxy sxz syz\n";
+  const std::string columns = " " + kAllDumpColumns + "\n";
   test::write_lattice(test::triangular_lattice(12, 8, 1, 2), dir + "/lat.data");
   const Session flat = test::run_script("read_data " + dir + "/lat.data\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 0.05 0 0\n"
                                         "dump " + dir + "/flat.%d 40" + columns + "run 0.1 40\n");
