@@ -57,10 +57,17 @@ int64_t persistent_blocks_for(int64_t n) { return (n + kPersistentBlock - 1) / k
 // 3.32-3.40 against 4.12, and one lane 3.67 (128) against 3.98 (256). So `auto` takes the most
 // lanes whose grid is at most kResidentBlocksPerSm blocks per SM (the fastest at each of those
 // sizes); --lanes N the most up to N that the card holds co-resident.
+// Threads per block at more than one lane: a build-time knob (-DCULSM_RESIDENT_BLOCK=N) for
+// timing other sizes; it leaves the lanes `auto` takes alone (kResidentThreadsPerSm).
+#ifndef CULSM_RESIDENT_BLOCK
+#define CULSM_RESIDENT_BLOCK (2 * CULSM_PERSISTENT_BLOCK)
+#endif
 constexpr int kResidentLanes[] = {8, 4, 2, 1};
-constexpr int kResidentBlocksPerSm = 3;
-constexpr int resident_block(int lanes) { return lanes > 1 ? 2 * kPersistentBlock : kPersistentBlock; }
-static_assert(resident_block(2) <= 1024, "CULSM_PERSISTENT_BLOCK: at most 512 (the resident batch doubles it)");
+constexpr int64_t kResidentThreadsPerSm = 3 * 256;  // 3 blocks of 256 per SM
+constexpr int kResidentBlock = CULSM_RESIDENT_BLOCK;
+static_assert(kResidentBlock >= 32 && kResidentBlock <= 1024 && kResidentBlock % 32 == 0,
+              "CULSM_RESIDENT_BLOCK: a multiple of the warp size, at most 1024");
+constexpr int resident_block(int lanes) { return lanes > 1 ? kResidentBlock : kPersistentBlock; }
 int64_t resident_blocks_for(int64_t n, int lanes) {
   return (n * lanes + resident_block(lanes) - 1) / resident_block(lanes);
 }
@@ -988,7 +995,7 @@ class CudaBackend final : public Backend {
         if constexpr (W > 0) {
           for (const int g : kResidentLanes) {
             if (lanes > 0) break;  // the most that fits, found
-            const bool wide = g > 1 && resident_blocks_for(p.n, g) > int64_t{kResidentBlocksPerSm} * sms_;
+            const bool wide = g > 1 && p.n * g > kResidentThreadsPerSm * sms_;
             if (max_lanes_ > 0 ? g > max_lanes_ : wide) continue;
             with_lanes(g, [&](auto l) {
               constexpr int G = decltype(l)::value;
