@@ -171,7 +171,8 @@ for spec in $SIZES; do
     # Steady rate from the last two runs (S, 2S steps); the paper scheme runs once and is shown as is.
     steady=$(sed -n 's/^Loop time of \([0-9.e+-]*\) s.* for \([0-9]*\) steps with \([0-9]*\) particles.*/\1 \2 \3/p' <<<"$out" | tail -2 \
       | awk 'NR == 1 {t = $1; s = $2} NR == 2 && $1 > t {printf "steady %.4g particle-steps/s (%.3g us/step)", $3 * ($2 - s) / ($1 - t), ($1 - t) / ($2 - s) * 1e6}')
-    printf "%-9s %-14s %s | %s\n" "$n" "$backend" "${steady:-steady n/a}" "$line" | tee -a "$OUT/throughput.txt"
+    grid=$(grep -o "([0-9]* threads per particle[^)]*)" <<<"$out" | head -1)  # the resident step's launch
+    printf "%-9s %-14s %s | %s%s\n" "$n" "$backend" "${steady:-steady n/a}" "$line" "${grid:+ $grid}" | tee -a "$OUT/throughput.txt"
   done
 done
 

@@ -48,28 +48,29 @@ int blocks_for(int64_t count) { return static_cast<int>((count + kBlock - 1) / k
 int64_t persistent_blocks_for(int64_t n) { return (n + kPersistentBlock - 1) / kPersistentBlock; }
 
 // Threads per particle the resident batch is compiled for, most first (resident_batch). More
-// lanes cut each thread's chain of springs, but past about 3 blocks per SM the grid barrier and
-// the SMs' issue slots cost more than that saves; and the barrier costs by blocks, so more lanes
-// run in 256-thread blocks (one lane in 128: its scenes are the largest, and 256 was slower
-// there). Steady us per step at 8 / 4 / 2 lanes in blocks of 256, against 128 (H200, fourteenth
-// session, bench/RESULTS.md): 6k 1.87 / 2.30 / 2.83 against 1.98 / 2.30 / 2.79; 12k 2.25 / 2.41
-// / 2.83 against 2.83 / 2.48 / 2.88; 24k - / 2.83 / 3.07 against - / 3.50 / 3.01; 47k, 2 lanes
-// 3.32-3.40 against 4.12, and one lane 3.67 (128) against 3.98 (256). So `auto` takes the most
-// lanes whose grid is at most kResidentBlocksPerSm blocks per SM (the fastest at each of those
-// sizes); --lanes N the most up to N that the card holds co-resident.
-// Threads per block at more than one lane: a build-time knob (-DCULSM_RESIDENT_BLOCK=N) for
-// timing other sizes; it leaves the lanes `auto` takes alone (kResidentThreadsPerSm).
-#ifndef CULSM_RESIDENT_BLOCK
-#define CULSM_RESIDENT_BLOCK (2 * CULSM_PERSISTENT_BLOCK)
-#endif
+// lanes cut each thread's chain of springs, but past about 3 blocks of 256 per SM the SMs' issue
+// slots cost more than that saves: `auto` takes the most lanes whose threads are at most
+// kResidentThreadsPerSm per SM (the fastest at 6k-47k, H200, fourteenth session,
+// bench/RESULTS.md); --lanes N the most up to N that the card holds co-resident.
+// The grid barrier costs by blocks (H100, sixteenth session: grid.sync 1.05 us on 132 blocks
+// of 256, 1.38 on 375), and a step lasts as long as its busiest SM's threads. So 2-8 lanes run
+// spread: at most one block per SM, the threads split evenly in blocks of up to kSpreadBlock,
+// from a build bounded there (80 registers for one block per SM). Against blocks of 256 (up to
+// 3 per SM), us per step (H100, sixteenth session, bench/RESULTS.md): 6k 1.93 against 2.01,
+// 12k 2.26 against 2.37, 24k 2.68 against 2.95, 47k 3.22 against 3.48; blocks of 1024 (64
+// registers, spills) were slower everywhere. Where that build spills, or holds no such block,
+// the lanes run in blocks of 256, several per SM. One lane runs in blocks of 128, its scenes the
+// largest: 256 was slower there (47k, H200: 3.98 against 3.67 us, fourteenth session).
 constexpr int kResidentLanes[] = {8, 4, 2, 1};
-constexpr int64_t kResidentThreadsPerSm = 3 * 256;  // 3 blocks of 256 per SM
-constexpr int kResidentBlock = CULSM_RESIDENT_BLOCK;
-static_assert(kResidentBlock >= 32 && kResidentBlock <= 1024 && kResidentBlock % 32 == 0,
-              "CULSM_RESIDENT_BLOCK: a multiple of the warp size, at most 1024");
-constexpr int resident_block(int lanes) { return lanes > 1 ? kResidentBlock : kPersistentBlock; }
-int64_t resident_blocks_for(int64_t n, int lanes) {
-  return (n * lanes + resident_block(lanes) - 1) / resident_block(lanes);
+constexpr int64_t kResidentThreadsPerSm = 3 * 256;
+constexpr int kSpreadBlock = 768;
+constexpr int resident_block(int lanes) { return lanes > 1 ? 2 * kPersistentBlock : kPersistentBlock; }
+static_assert(resident_block(2) <= 1024, "CULSM_PERSISTENT_BLOCK: at most 512 (the resident batch doubles it)");
+int64_t blocks_of(int64_t threads, int block) { return (threads + block - 1) / block; }
+// The spread block for `threads` threads on `sms` SMs: their even share in whole warps, and no
+// fewer than 256 (3k particles at 8 lanes: 126 blocks of 192 were 1.5% slower than 94 of 256).
+int spread_block(int64_t threads, int sms) {
+  return static_cast<int>(std::max<int64_t>(resident_block(2), (blocks_of(threads, sms) + 31) / 32 * 32));
 }
 
 template <int D>
@@ -283,9 +284,9 @@ struct GlobalExchange {
 // strided kernel goes back to L2, one dependent round trip after another; at 12k-47k particles
 // those, not bandwidth, are the step. (A point-to-point ordering among neighbouring blocks was
 // slower at 12k and 47k: bench/RESULTS.md, eleventh session.)
-template <int D, int W, int G>
-__global__ void __launch_bounds__(resident_block(G))
-    resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
+// Bound: resident_block(G), or kSpreadBlock for the spread grid (fit_resident).
+template <int D, int W, int G, int Bound>
+__global__ void __launch_bounds__(Bound) resident_batch_kernel(KernelData<D> p, int64_t nsteps, int nsets) {
   namespace cg = cooperative_groups;
   const cg::grid_group grid = cg::this_grid();
   const uint32_t thread = blockIdx.x * blockDim.x + threadIdx.x;
@@ -518,6 +519,13 @@ struct ClusterShape {
   uint32_t magic = 0;  // ceil(2^32 / threads)
 };
 
+// Launch shape of resident_batch_kernel: `lanes` threads per particle in blocks of `threads`,
+// from the kSpreadBlock-bounded build where `spread` (fit_resident).
+struct ResidentShape {
+  int lanes = 0, threads = 0;
+  bool spread = false;
+};
+
 // A typed device allocation.
 template <typename T>
 class DeviceBuffer {
@@ -636,17 +644,25 @@ class CudaBackend final : public Backend {
   std::string describe() const override {
     return "cuda device " + std::to_string(device_) + " (" + name_ + ")" +
            (cluster_.blocks > 0 ? " fused persistent cluster"
-            : lanes_ > 0        ? " fused persistent resident"
+            : resident_.lanes > 0 ? " fused persistent resident"
             : persistent_       ? " fused persistent"
             : fused_            ? " fused"
                                 : " two-pass");
   }
 
+  // The resident grid, e.g. "123 blocks of 768 threads, spread".
+  std::string resident_grid() const {
+    const int64_t blocks = blocks_of(model_.n * resident_.lanes, std::max(resident_.threads, 1));
+    return std::to_string(blocks) + " blocks of " + std::to_string(resident_.threads) + " threads" +
+           (resident_.spread ? ", spread" : "");
+  }
+
   std::string memory_report() const override {
     const std::string shape = cluster_.blocks > 0 ? " (" + std::to_string(cluster_.blocks) + " blocks of " +
                                                         std::to_string(cluster_.threads) + " threads)"
-                              : lanes_ > 1 ? " (" + std::to_string(lanes_) + " threads per particle)"
-                                           : "";
+                              : resident_.lanes > 1 ? " (" + std::to_string(resident_.lanes) +
+                                                          " threads per particle, " + resident_grid() + ")"
+                                                    : "";
     return describe() + shape + ": " + gib(free_bytes_) + " of " + gib(total_bytes_) + " GiB free, the scene needs " +
            gib(needed_bytes_) + " GiB";
   }
@@ -666,10 +682,10 @@ class CudaBackend final : public Backend {
     cluster_ = ClusterShape{};
     if (fused_ && !mixed_ && clusters_ && step_ == StepChoice::cluster) cluster_ = fit_cluster();
     const bool resident_asked = step_ == StepChoice::resident || step_ == StepChoice::cluster;
-    lanes_ = cluster_.blocks > 0 ? 1
-             : cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) ? fit_lanes()
-                                                                                                  : 0;
-    persistent_ = lanes_ > 0 || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
+    resident_ = cluster_.blocks > 0 ? ResidentShape{1, 0, false}
+                : cooperative_fused && !mixed_ && (resident_asked || step_ == StepChoice::automatic) ? fit_resident()
+                                                                                                     : ResidentShape{};
+    persistent_ = resident_.lanes > 0 || (cooperative_fused && (step_ == StepChoice::persistent || resident_asked));
     check_fits();
     const size_t m1 = static_cast<size_t>(model_.m) + 1, n = static_cast<size_t>(model_.n);
     for (int c = 0; c < model_.dim; ++c) {  // a 2D scene carries no z arrays
@@ -971,43 +987,55 @@ class CudaBackend final : public Backend {
     with_width(p.width, [&](auto width) { enqueue_batch<D, decltype(width)::value>(p, nsteps); });
   }
 
-  // Blocks of `threads` threads of `kernel` (each kernel always launched with the same) one SM
-  // holds at once, asked once per kernel.
+  // Blocks of `threads` threads of `kernel` one SM holds at once, asked once per pair.
   int blocks_per_sm(const void* kernel, int threads = kPersistentBlock) {
-    const auto it = blocks_per_sm_.find(kernel);
+    const auto key = std::make_pair(kernel, threads);
+    const auto it = blocks_per_sm_.find(key);
     if (it != blocks_per_sm_.end()) return it->second;
     int per_sm = 0;
     CULSM_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, threads, 0));
-    blocks_per_sm_.emplace(kernel, per_sm);
+    blocks_per_sm_.emplace(key, per_sm);
     return per_sm;
   }
 
-  // Threads per particle of the resident batch for the loaded scene: the most of kResidentLanes
-  // whose grid is at most kResidentBlocksPerSm blocks per SM (or, with --lanes N, at most N), of
-  // those the card holds co-resident (a cooperative launch needs that), with a compiled width;
-  // 0 where none is.
-  int fit_lanes() {
-    int lanes = 0;
+  // The resident batch's launch for the loaded scene: the most of kResidentLanes whose threads
+  // are at most kResidentThreadsPerSm per SM (or, with --lanes N, at most N) that the card holds
+  // co-resident (a cooperative launch needs that), with a compiled width; spread over the SMs
+  // where the spread build holds its block without spilling; lanes = 0 where none fits.
+  ResidentShape fit_resident() {
+    ResidentShape shape;
     dispatch([&](auto p) {
       constexpr int D = decltype(p)::dim;
       with_width(p.width, [&](auto width) {
         constexpr int W = decltype(width)::value;
         if constexpr (W > 0) {
           for (const int g : kResidentLanes) {
-            if (lanes > 0) break;  // the most that fits, found
+            if (shape.lanes > 0) break;  // the most that fits, found
             const bool wide = g > 1 && p.n * g > kResidentThreadsPerSm * sms_;
             if (max_lanes_ > 0 ? g > max_lanes_ : wide) continue;
             with_lanes(g, [&](auto l) {
               constexpr int G = decltype(l)::value;
-              const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>);
+              const int64_t threads = p.n * G;
+              if constexpr (G > 1) {
+                const auto* spread = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G, kSpreadBlock>);
+                const int block = spread_block(threads, sms_);
+                cudaFuncAttributes attr{};
+                CULSM_CUDA_CHECK(cudaFuncGetAttributes(&attr, spread));
+                if (block <= kSpreadBlock && attr.localSizeBytes == 0 && blocks_per_sm(spread, block) >= 1) {
+                  shape = ResidentShape{G, block, true};
+                  return;
+                }
+              }
+              const auto* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G, resident_block(G)>);
               const int per_sm = blocks_per_sm(kernel, resident_block(G));
-              if (resident_blocks_for(p.n, G) <= static_cast<int64_t>(per_sm) * sms_) lanes = G;
+              if (blocks_of(threads, resident_block(G)) <= static_cast<int64_t>(per_sm) * sms_)
+                shape = ResidentShape{G, resident_block(G), false};
             });
           }
         }
       });
     });
-    return lanes;
+    return shape;
   }
 
   template <class Fn>
@@ -1060,7 +1088,7 @@ class CudaBackend final : public Backend {
   }
 
   // One cooperative launch per batch; a cooperative launch must have every block resident. The
-  // register-resident kernel where load() chose it (fit_lanes); otherwise the strided one,
+  // register-resident kernel where load() chose it (fit_resident); otherwise the strided one,
   // with the grid that fits, at most one block per kPersistentBlock particles.
   template <int D, int W, bool Mixed>
   void launch_persistent(KernelData<D> p, int64_t nsteps) {
@@ -1072,14 +1100,16 @@ class CudaBackend final : public Backend {
             cudaLaunchKernelEx(&launch.config, cluster_batch_kernel<D, W>, p, nsteps, nsets, cluster_.magic));
         return;
       }
-      if (lanes_ > 0) {
+      if (resident_.lanes > 0) {
         int nsets = static_cast<int>(slots_.params.size());
-        with_lanes(lanes_, [&](auto lanes) {
+        with_lanes(resident_.lanes, [&](auto lanes) {
           constexpr int G = decltype(lanes)::value;
           void* args[] = {&p, &nsteps, &nsets};
-          CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(resident_batch_kernel<D, W, G>),
-                                                       static_cast<int>(resident_blocks_for(p.n, G)), resident_block(G),
-                                                       args, 0, stream_));
+          const void* kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G, resident_block(G)>);
+          if constexpr (G > 1)
+            if (resident_.spread) kernel = reinterpret_cast<const void*>(resident_batch_kernel<D, W, G, kSpreadBlock>);
+          const int blocks = static_cast<int>(blocks_of(p.n * G, resident_.threads));
+          CULSM_CUDA_CHECK(cudaLaunchCooperativeKernel(kernel, blocks, resident_.threads, args, 0, stream_));
         });
         return;
       }
@@ -1168,8 +1198,8 @@ class CudaBackend final : public Backend {
   bool cooperative_ = false;  // the device supports cooperative launches
   bool clusters_ = false;     // ... and thread-block cluster launches (sm_90 and later)
   ClusterShape cluster_;      // the cluster step's launch (StepChoice::cluster); blocks = 0: not run
-  int max_lanes_;             // --lanes: the most threads per particle fit_lanes may choose; 0: auto
-  int lanes_ = 0;             // threads per particle of the resident batch (state in registers); 0: none
+  int max_lanes_;             // --lanes: the most threads per particle fit_resident may choose; 0: auto
+  ResidentShape resident_;    // the resident batch's launch (state in registers); lanes = 0: not run
   int sms_ = 0;
   SlotModel slots_;
   DeviceBuffer<int32_t> word_, first_slot_;
@@ -1186,7 +1216,7 @@ class CudaBackend final : public Backend {
   std::vector<size_t> spring_first_, particle_first_;  // per part: its first block (and one past the last part)
   DeviceBuffer<BlockRange> spring_blocks_dev_, particle_blocks_dev_;
   std::map<int64_t, cudaGraphExec_t> graphs_;
-  std::map<const void*, int> blocks_per_sm_;
+  std::map<std::pair<const void*, int>, int> blocks_per_sm_;  // (kernel, threads per block)
 };
 
 }  // namespace
