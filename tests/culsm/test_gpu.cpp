@@ -317,31 +317,42 @@ TEST(Gpu, ResidentGridSpreadsItsThreadsEvenlyOverTheSms) {
   // 2D lattices at 2-8 threads per particle run at most one block per SM, each an even share of
   // the threads in whole warps and no fewer than 256 (fit_resident). A failure here is a slower
   // step, not wrong bits: the spread build of the kernel (80 registers) spilled, so the lanes ran
-  // in blocks of 256, several per SM. 943 particles (below the floor of 256) and 13,200 (4 lanes,
-  // blocks of 416, the fused step's bits in ClusterStepLeavesAScenePastOneClusterToTheResidentStep).
+  // in blocks of 256, several per SM. 943 particles at 8, 4 and 2 lanes (below the floor of 256);
+  // 13,200 at auto's lanes (4 on 132 SMs, 8 being over 768 threads per SM; blocks of 416, the
+  // fused step's bits in ClusterStepLeavesAScenePastOneClusterToTheResidentStep) and at 2. (With
+  // --lanes 8 that scene runs 8 lanes in 413 blocks of 256: the most lanes the card holds, as
+  // --lanes asks, though no spread block holds them.)
   cudaDeviceProp prop{};
   ASSERT_EQ(cudaGetDeviceProperties(&prop, 0), cudaSuccess);
   const std::string dir = test::scratch_dir("gpu_spread");
   const std::regex shape(R"(\((\d+) threads per particle, (\d+) blocks of (\d+) threads, spread\))");
-  for (const auto& [nx, ny] : {std::pair{41, 23}, std::pair{120, 110}})
-    for (const int lanes : {8, 4, 2}) {
-      const Session s = test::run_script(test::pulled_lattice(dir, dir, nx, ny, "leb 1 1 1.05", 0.05) + "run 0.1 10\n",
-                                         BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, lanes);
-      const std::string report = s.backend->memory_report();
-      std::smatch m;
-      ASSERT_TRUE(std::regex_search(report, m, shape)) << report;
-      const int64_t g = std::stoll(m[1]), blocks = std::stoll(m[2]), block = std::stoll(m[3]);
-      const int64_t threads = static_cast<int64_t>(s.sys.n()) * g;
-      EXPECT_LE(g, lanes) << report;
-      EXPECT_LE(blocks, prop.multiProcessorCount) << report;
-      EXPECT_EQ(block % 32, 0) << report;
-      EXPECT_GE(block, 256) << report;
-      EXPECT_GE(blocks * block, threads) << report;   // every thread has its place
-      EXPECT_LT((blocks - 1) * block, threads) << report;  // and no block is empty
-      if (block > 256) {  // the even share, rounded up to a warp
-        EXPECT_LT(block - 32, (threads + prop.multiProcessorCount - 1) / prop.multiProcessorCount) << report;
+  struct Case {
+    int nx, ny, lanes;  // lanes 0: auto
+  };
+  for (const auto& [nx, ny, lanes] : {Case{41, 23, 8}, Case{41, 23, 4}, Case{41, 23, 2}, Case{120, 110, 0}, Case{120, 110, 2}}) {
+    const Session s = test::run_script(test::pulled_lattice(dir, dir, nx, ny, "leb 1 1 1.05", 0.05) + "run 0.1 10\n",
+                                       BackendChoice::cuda, 1, StepChoice::resident, Precision::float64, lanes);
+    const std::string report = s.backend->memory_report();
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(report, m, shape)) << report;
+    const int64_t g = std::stoll(m[1]), blocks = std::stoll(m[2]), block = std::stoll(m[3]);
+    const int64_t threads = s.sys.n() * g;
+    int64_t auto_lanes = 2;  // the most whose threads are at most 768 per SM (4 on 132 SMs)
+    for (const int64_t l : {8, 4})
+      if (s.sys.n() * l <= int64_t{768} * prop.multiProcessorCount) {
+        auto_lanes = l;
+        break;
       }
+    EXPECT_EQ(g, lanes > 0 ? lanes : auto_lanes) << report;
+    EXPECT_LE(blocks, prop.multiProcessorCount) << report;
+    EXPECT_EQ(block % 32, 0) << report;
+    EXPECT_GE(block, 256) << report;
+    EXPECT_GE(blocks * block, threads) << report;        // every thread has its place
+    EXPECT_LT((blocks - 1) * block, threads) << report;  // and no block is empty
+    if (block > 256) {  // the even share, rounded up to a warp
+      EXPECT_LT(block - 32, (threads + prop.multiProcessorCount - 1) / prop.multiProcessorCount) << report;
     }
+  }
 #endif
 }
 
