@@ -210,9 +210,6 @@ __device__ void resident_batch(const KernelData<D>& p, int64_t nsteps, int nsets
           for (int c = 0; c < D; ++c) prod[k][c] = fac * d[c];
         }
       }
-#ifdef CULSM_RESIDENT_SYNCWARP  // timing knob: the warp reconverged once before its shuffles
-      __syncwarp();
-#endif
       CULSM_UNROLL
       for (int slot = 0; slot < W; ++slot) {  // sum_slot_forces' order
         CULSM_UNROLL
