@@ -253,8 +253,8 @@ int main() {
   unsigned* count = nullptr;
   check(cudaMalloc(&count, culsm::kGridBarrierWords * sizeof(unsigned)), "cudaMalloc");
   // The resident step's grids: one lane in blocks of 128 at 3k, 12k, 47k; 2-8 lanes in blocks of
-  // 256 (375 blocks: 8 lanes at 12k, 4 at 24k, 2 at 47k); and 2 lanes at 47k in blocks of 768
-  // and 1024 (-DCULSM_RESIDENT_BLOCK), one block per SM at most.
+  // 256 (375 blocks: 8 lanes at 12k, 4 at 24k, 2 at 47k); and 2 lanes at 47k at one block per SM,
+  // in blocks of 768 (the spread grid is 128 x 736) and 1024.
   const int grids[][2] = {{24, 128}, {94, 128}, {368, 128}, {132, 256}, {188, 256}, {375, 256}, {123, 768}, {92, 1024}};
   for (const auto& g : grids) {
     const int blocks = g[0], threads = g[1];
