@@ -643,14 +643,14 @@ class CudaBackend final : public Backend {
 
   std::string describe() const override {
     return "cuda device " + std::to_string(device_) + " (" + name_ + ")" +
-           (cluster_.blocks > 0 ? " fused persistent cluster"
+           (cluster_.blocks > 0   ? " fused persistent cluster"
             : resident_.lanes > 0 ? " fused persistent resident"
-            : persistent_       ? " fused persistent"
-            : fused_            ? " fused"
-                                : " two-pass");
+            : persistent_         ? " fused persistent"
+            : fused_              ? " fused"
+                                  : " two-pass");
   }
 
-  // The resident grid, e.g. "123 blocks of 768 threads, spread".
+  // The resident grid, e.g. "128 blocks of 736 threads, spread" (47k particles at 2 lanes, 132 SMs).
   std::string resident_grid() const {
     const int64_t blocks = blocks_of(model_.n * resident_.lanes, std::max(resident_.threads, 1));
     return std::to_string(blocks) + " blocks of " + std::to_string(resident_.threads) + " threads" +
