@@ -32,6 +32,7 @@ add_custom_target(culsm_version
 add_library(culsm_core STATIC
   src/app/commands.cpp
   src/app/progress.cpp
+  src/app/quasistatic.cpp
   src/app/dump_pipeline.cpp
   src/app/ensemble.cpp
   src/app/group_run.cpp

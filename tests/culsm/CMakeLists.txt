@@ -26,6 +26,7 @@ add_executable(culsm_tests
   test_gpu.cpp
   test_stability.cpp
   test_data_file.cpp
+  test_quasistatic.cpp
 )
 target_link_libraries(culsm_tests PRIVATE culsm_core GTest::gtest_main)
 # The GPU tests call the CUDA runtime themselves (e.g. to fill the card before loading a scene).

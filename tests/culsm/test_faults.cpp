@@ -153,12 +153,14 @@ TEST(Checkpoint, ResumedScriptWithOtherThermoColumnsFailsNamingTheCheckpoint) {
 }
 
 TEST(Checkpoint, FormatOneIsStillReadAndCarriesNoRows) {
-  // A format-1 file is a format-2 file without the trailing thermo text, version field 1.
+  // A format-1 file is a format-3 file without the trailing thermo text, the quasi-static
+  // predictor's three (here empty) arrays and its tally, version field 1.
   const std::string dir = test::scratch_dir("faults_v1");
   test::run_script(full_run(dir));
   const Checkpoint v2 = read_restart(dir + "/full/ck.1000");
   std::string bytes = test::read_file(dir + "/full/ck.1000");
-  bytes.resize(bytes.size() - v2.thermo_csv.size() - sizeof(uint64_t));
+  bytes.resize(bytes.size() - v2.thermo_csv.size() - sizeof(uint64_t) - 3 * sizeof(uint64_t) -
+               sizeof(QuasiStaticTally));
   const uint32_t one = 1;
   bytes.replace(8, sizeof one, reinterpret_cast<const char*>(&one), sizeof one);
   test::write_file(dir + "/v1.restart", bytes);
@@ -184,7 +186,8 @@ TEST(Checkpoint, CorruptLengthsAndTrailingBytesAreInputErrors) {
   EXPECT_EQ(error_of([&] { read_restart(dir + "/trailing.restart"); }),
             dir + "/trailing.restart: corrupt checkpoint (1 bytes after the last field)");
   test::write_file(dir + "/short.restart", good.substr(0, good.size() - 3));
-  EXPECT_NE(error_of([&] { read_restart(dir + "/short.restart"); }).find("corrupt checkpoint"), std::string::npos);
+  // The last field is a fixed-size record: a short file ends inside it.
+  EXPECT_EQ(error_of([&] { read_restart(dir + "/short.restart"); }), dir + "/short.restart: truncated checkpoint");
 }
 
 TEST(HostMemory, AvailableMemoryIsFoundAndBounded) {

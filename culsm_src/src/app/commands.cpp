@@ -101,6 +101,7 @@ void cmd_read_restart(Session& s, const Args& a, const Where& at) {
 }
 
 void cmd_dimension(Session& s, const Args& a, const Where& at) {
+  s.end_predictor();
   const int64_t d = parse_int(a[0], at, "dimension");
   if (d != 2 && d != 3) fail(at, "dimension must be 2 or 3");
   if (!s.have_system) {
@@ -125,6 +126,7 @@ void cmd_mass(Session& s, const Args& a, const Where& at) {
 
 void cmd_bond(Session& s, const Args& a, const Where& at) {
   need_system(s, at, "bond");
+  s.end_predictor();
   if (s.from_restart) fail(at, "bond: spring parameters come from the checkpoint and cannot be changed");
   const int64_t t = parse_int(a[0], at, "spring type");
   if (t < 1 || t > 1'000'000) fail(at, "spring type " + a[0] + " is out of range");
@@ -155,6 +157,7 @@ void cmd_bond(Session& s, const Args& a, const Where& at) {
 
 void cmd_create_bonds(Session& s, const Args& a, const Where& at) {
   need_system(s, at, "create_bonds");
+  s.end_predictor();
   if (s.from_restart) fail(at, "create_bonds: the topology comes from the checkpoint and cannot be changed");
   const int ti = parse_particle_type(s, a[0], at), tj = parse_particle_type(s, a[1], at);
   const int64_t bt = parse_int(a[2], at, "spring type");
@@ -174,6 +177,7 @@ void cmd_create_bonds(Session& s, const Args& a, const Where& at) {
 
 void cmd_fix(Session& s, const Args& a, const Where& at) {
   need_system(s, at, "fix");
+  s.end_predictor();
   const int t = parse_particle_type(s, a[0], at);
   ParticleType& pt = s.sys.ptypes[t];
   for (int c = 0; c < 3; ++c) {
@@ -248,6 +252,80 @@ void cmd_run(Session& s, const Args& a, const Where& at) {
   run_command(s, dt, n, a.size() == 3, at);
 }
 
+void cmd_min_modify(Session& s, const Args& a, const Where& at) {
+  if (a.size() % 2 != 0) fail(at, "usage: min_modify KEYWORD VALUE [KEYWORD VALUE ...]");
+  FireParams& f = s.minimize.fire;
+  auto yes_no = [&](const std::string& v, const std::string& key) {
+    if (v != "yes" && v != "no") fail(at, "min_modify " + key + ": yes or no, got '" + v + "'");
+    return v == "yes";
+  };
+  for (size_t k = 0; k < a.size(); k += 2) {
+    const std::string& key = a[k];
+    const std::string& v = a[k + 1];
+    if (key == "break") {
+      if (v != "one" && v != "all") fail(at, "min_modify break: one or all, got '" + v + "'");
+      s.minimize.policy = v == "one" ? BreakPolicy::one : BreakPolicy::all;
+    } else if (key == "dt") {
+      f.dt = parse_positive(v, at, "dt");
+    } else if (key == "dmax") {
+      f.dmax = parse_positive(v, at, "dmax");
+    } else if (key == "delaystep") {
+      f.delaystep = parse_int(v, at, "delaystep");
+      if (f.delaystep < 0) fail(at, "min_modify delaystep must be >= 0");
+    } else if (key == "dtgrow") {
+      f.dtgrow = parse_real(v, at, "dtgrow");
+      if (!(f.dtgrow >= 1)) fail(at, "min_modify dtgrow must be >= 1");
+    } else if (key == "dtshrink") {
+      f.dtshrink = parse_positive(v, at, "dtshrink");
+      if (!(f.dtshrink <= 1)) fail(at, "min_modify dtshrink must be in (0, 1]");
+    } else if (key == "alpha0") {
+      f.alpha0 = parse_real(v, at, "alpha0");
+      if (!(f.alpha0 >= 0 && f.alpha0 <= 1)) fail(at, "min_modify alpha0 must be in [0, 1]");
+    } else if (key == "alphashrink") {
+      f.alphashrink = parse_positive(v, at, "alphashrink");
+      if (!(f.alphashrink <= 1)) fail(at, "min_modify alphashrink must be in (0, 1]");
+    } else if (key == "tmax") {
+      f.tmax = parse_positive(v, at, "tmax");
+    } else if (key == "tmin") {
+      f.tmin = parse_positive(v, at, "tmin");
+    } else if (key == "halfstepback") {
+      f.halfstepback = yes_no(v, key);
+    } else if (key == "initialdelay") {
+      f.initialdelay = yes_no(v, key);
+    } else if (key == "vdfmax") {
+      f.vdfmax = parse_int(v, at, "vdfmax");
+      if (f.vdfmax < 0) fail(at, "min_modify vdfmax must be >= 0 (0: no limit)");
+    } else {
+      fail(at, "min_modify: unknown keyword '" + key +
+                   "' (break, dt, dmax, delaystep, dtgrow, dtshrink, alpha0, alphashrink, tmax, tmin, halfstepback, "
+                   "initialdelay, vdfmax)");
+    }
+  }
+  if (f.tmax < f.tmin) fail(at, "min_modify: tmax must not be below tmin");
+}
+
+void cmd_minimize(Session& s, const Args& a, const Where& at) {
+  need_system(s, at, "minimize");
+  const real ftol = parse_real(a[0], at, "FTOL");
+  const int64_t maxiter = parse_int(a[1], at, "MAXITER");
+  const real etol = a.size() > 2 ? parse_real(a[2], at, "ETOL") : real(0);
+  minimize_command(s, ftol, maxiter, etol, at);
+}
+
+void cmd_quasistatic(Session& s, const Args& a, const Where& at) {
+  need_system(s, at, "quasistatic");
+  const bool upto = a.back() == "upto";
+  const size_t nums = a.size() - (upto ? 1 : 0);
+  if (nums < 4 || nums > 5) fail(at, "usage: quasistatic DLOAD N FTOL MAXITER [ETOL] [upto]");
+  const real dload = parse_positive(a[0], at, "DLOAD");
+  const int64_t n = parse_int(a[1], at, "increment count");
+  if (n < 0) fail(at, "increment count must be >= 0");
+  const real ftol = parse_real(a[2], at, "FTOL");
+  const int64_t maxiter = parse_int(a[3], at, "MAXITER");
+  const real etol = nums == 5 ? parse_real(a[4], at, "ETOL") : real(0);
+  quasistatic_command(s, dload, n, ftol, maxiter, etol, upto, at);
+}
+
 void cmd_write_data(Session& s, const Args& a, const Where& at) {
   need_system(s, at, "write_data");
   write_data_file(s.sys, a[0], "culsm write_data at step " + std::to_string(s.sys.step));
@@ -273,6 +351,9 @@ const std::map<std::string, Command>& command_table() {
       {"thermo", {1, 2, "thermo N [FILE]", cmd_thermo}},
       {"halt", {2, 2, "halt failure FRACTION", cmd_halt}},
       {"run", {2, 3, "run DT N [upto]", cmd_run}},
+      {"min_modify", {2, 26, "min_modify KEYWORD VALUE [KEYWORD VALUE ...]", cmd_min_modify}},
+      {"minimize", {2, 3, "minimize FTOL MAXITER [ETOL]", cmd_minimize}},
+      {"quasistatic", {4, 6, "quasistatic DLOAD N FTOL MAXITER [ETOL] [upto]", cmd_quasistatic}},
       {"write_data", {1, 1, "write_data FILE", cmd_write_data}},
       {"restart", {2, 2, "restart FILE N", cmd_restart}},
   };

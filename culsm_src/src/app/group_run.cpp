@@ -32,6 +32,12 @@ real load_of(const System& sys, const Observation& obs) {
   return count ? total / count : 0;
 }
 
+// A quasistatic row carries the increments' tally since the previous row.
+void write_thermo(Session& s, const Observation& o) {
+  s.thermo->write(s.sys, o, s.provenance, s.quasistatic);
+  if (s.quasistatic) s.sys.qs_tally.reported = 1;
+}
+
 }  // namespace
 
 GroupRun::GroupRun(Backend& backend, System& loaded, std::vector<SceneRun>& scenes, DumpPipeline& dumps,
@@ -50,7 +56,8 @@ void GroupRun::run(int64_t end, const std::function<void(int64_t)>& progress) {
     int64_t next = end;
     for (const SceneRun& sc : scenes_)
       if (sc.active) next = std::min(next, next_event(sc, end));
-    backend_.advance(next - step_);
+    if (advance_) advance_(next - step_);
+    else backend_.advance(next - step_);
     step_ = next;
     for (SceneRun& sc : scenes_)
       if (sc.active) sc.s->sys.step = step_;
@@ -139,12 +146,12 @@ void GroupRun::take_observations(const std::vector<Due>& who, const std::vector<
       sc.active = false;
       continue;
     }
-    if (who[k].thermo) s.thermo->write(s.sys, o, s.provenance);
+    if (who[k].thermo) write_thermo(s, o);
     if (who[k].halt) {
       const real load = load_of(s.sys, o);
       if (load > s.sys.halt_peak) s.sys.halt_peak = load;
       if (s.sys.halt_peak > 0 && load < s.halt.fraction * s.sys.halt_peak) {
-        if (!who[k].thermo && s.thermo) s.thermo->write(s.sys, o, s.provenance);
+        if (!who[k].thermo && s.thermo) write_thermo(s, o);
         halted.push_back(&sc);
       }
     }

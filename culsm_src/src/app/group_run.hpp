@@ -39,6 +39,9 @@ class GroupRun {
   // Steps every scene to `end` (or its halt or failure); afterwards each scene's System holds its
   // final state and its dumps are on disk. `progress` is told the step after every batch.
   void run(int64_t end, const std::function<void(int64_t)>& progress = {});
+  // What advances the state by a number of steps between events: the backend's time steps by
+  // default, load increments for `quasistatic` (app/quasistatic.cpp).
+  void set_advance(std::function<void(int64_t)> advance) { advance_ = std::move(advance); }
 
  private:
   bool any_active() const;
@@ -64,6 +67,7 @@ class GroupRun {
   DumpPipeline& dumps_;
   Unpack unpack_;
   Repack repack_;
+  std::function<void(int64_t)> advance_;
   int64_t step_ = 0;
 };
 

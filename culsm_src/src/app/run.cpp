@@ -18,20 +18,6 @@
 namespace culsm {
 namespace {
 
-void check_ready(const System& sys, const Where& at) {
-  for (int t = 1; t <= sys.ntypes(); ++t) {
-    if (!sys.ptypes[t].mass_set) {
-      const bool used = std::find(sys.type.begin(), sys.type.end(), t) != sys.type.end();
-      if (used) fail(at, "run: particle type " + std::to_string(t) + " has no mass (Masses section or mass command)");
-    }
-  }
-  std::vector<bool> used(sys.stypes.size(), false);
-  for (const int32_t t : sys.stype) used[t] = true;
-  for (size_t t = 1; t < sys.stypes.size(); ++t)
-    if (used[t] && !sys.stypes[t].defined)
-      fail(at, "run: spring type " + std::to_string(t) + " has no 'bond' definition");
-}
-
 // "2/omega_max = X", or the interval where its ends differ in six digits.
 std::string sharp_limit_text(const SharpEstimate& e) {
   char lo[32], hi[32];
@@ -69,6 +55,20 @@ void check_stability(const System& sys, real dt, int threads, const Where& at) {
 
 }  // namespace
 
+void check_ready(const System& sys, const Where& at) {
+  for (int t = 1; t <= sys.ntypes(); ++t) {
+    if (!sys.ptypes[t].mass_set) {
+      const bool used = std::find(sys.type.begin(), sys.type.end(), t) != sys.type.end();
+      if (used) fail(at, "run: particle type " + std::to_string(t) + " has no mass (Masses section or mass command)");
+    }
+  }
+  std::vector<bool> used(sys.stypes.size(), false);
+  for (const int32_t t : sys.stype) used[t] = true;
+  for (size_t t = 1; t < sys.stypes.size(); ++t)
+    if (used[t] && !sys.stypes[t].defined)
+      fail(at, "run: spring type " + std::to_string(t) + " has no 'bond' definition");
+}
+
 std::unique_ptr<Backend> choose_backend(const Options& opt) {
   const bool gpu = cuda_compiled() && cuda_device_count() > 0;
   if (opt.backend == BackendChoice::cuda) {
@@ -88,6 +88,7 @@ std::string provenance_of(const Backend& backend, Precision precision) {
 void run_command(Session& s, real dt, int64_t nsteps, bool upto, const Where& at) {
   System& sys = s.sys;
   check_ready(sys, at);
+  s.end_predictor();
   const int64_t end = upto ? nsteps : sys.step + nsteps;
   if (end < sys.step) fail(at, "run upto " + std::to_string(nsteps) + ": already at step " + std::to_string(sys.step));
   // sys is current here: every run ends with the backend's state fetched (GroupRun::run, and an

@@ -39,6 +39,13 @@ struct HaltSpec {
   real fraction = 0;
 };
 
+// `min_modify`: FIRE's parameters (dt and dmax 0: derived from the scene, app/quasistatic.cpp) and
+// the breaking policy of `quasistatic`.
+struct MinimizeSettings {
+  FireParams fire{};
+  BreakPolicy policy = BreakPolicy::one;
+};
+
 struct Session {
   Options options;
   std::string provenance;  // "culsm VERSION commit SHA backend B threads N precision float64", set with the backend
@@ -53,8 +60,18 @@ struct Session {
   std::optional<CarriedThermo> carried_thermo;  // from read_restart, for the next `thermo FILE`
   RestartSpec restart;
   HaltSpec halt;
+  MinimizeSettings minimize;
+  bool quasistatic = false;  // a `quasistatic` command is running: its thermo rows carry sys.qs_tally
   int64_t last_output_step = -1;  // step whose outputs were written (no duplicates at run start)
   Ensemble* ensemble = nullptr;   // set when the script is one scene of `culsm --ensemble`
+
+  // Commands that change the loading or the model end the quasi-static predictor's trend
+  // (System::x_prev); the backend reloads without it.
+  void end_predictor() {
+    if (sys.x_prev[0].empty()) return;
+    for (auto& a : sys.x_prev) a.clear();
+    backend_current = false;
+  }
 
   // Host state changed: the backend must reload before the next run.
   void touch(bool forces_changed) {
@@ -66,8 +83,17 @@ struct Session {
 // Executes a whole script: a syntax check of every line first, then the commands in order.
 void execute_script(Session& session, const std::vector<std::string>& lines, const std::string& name);
 
+// Every used particle type has a mass and every used spring type a `bond` line (app/run.cpp).
+void check_ready(const System& sys, const Where& at);
+
 // `run DT N [upto]` (app/run.cpp).
 void run_command(Session& session, real dt, int64_t nsteps, bool upto, const Where& at);
+
+// `minimize FTOL MAXITER [ETOL]` and `quasistatic DLOAD N FTOL MAXITER [ETOL] [upto]`
+// (app/quasistatic.cpp).
+void minimize_command(Session& session, real ftol, int64_t maxiter, real etol, const Where& at);
+void quasistatic_command(Session& session, real dload, int64_t n, real ftol, int64_t maxiter, real etol, bool upto,
+                         const Where& at);
 
 // The backend the options ask for (app/run.cpp), and the provenance line of outputs made on it.
 std::unique_ptr<Backend> choose_backend(const Options& opt);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "model/system.hpp"
+#include "physics/fire.hpp"
 
 namespace culsm {
 
@@ -55,6 +56,25 @@ struct Observation {
   std::vector<std::array<real, 3>> reaction;
   std::vector<std::array<real, 3>> anchor;
 };
+
+// One FIRE minimisation (physics/fire.hpp): stop at a largest free-particle force <= ftol, a
+// relative energy change < etol (0: off), or after maxiter iterations.
+struct MinimizeRequest {
+  FireParams fire;
+  real ftol = 0, etol = 0;
+  int64_t maxiter = 0;
+};
+
+struct MinimizeResult {
+  int64_t iterations = 0;
+  FireStop stop = FireStop::running;
+  real fmax = 0;    // largest force on a free particle at the end
+  real energy = 0;  // spring energy at the end (the equilibrium law's)
+};
+
+// Which springs beyond their limit a relaxed state loses: the most overstretched one (largest
+// r^2 / RC^2; ties to the first in the backend's spring order), or all of them.
+enum class BreakPolicy { one, all };
 
 // A device-to-host copy that may still be in flight; wait() returns once the bytes have landed.
 class PendingCopy {
@@ -115,6 +135,19 @@ class Backend {
     std::vector<Observation> observations;  // one per part; empty when first_unstable >= 0
   };
   virtual Inspection inspect(const std::vector<Segment>& parts);
+
+  // Quasi-static loading (app/quasistatic.cpp). Relaxes the free particles to mechanical
+  // equilibrium; velocities are zero when it returns and the stored forces are the
+  // minimiser's (prescribed components zeroed), so a later run re-evaluates them.
+  virtual MinimizeResult minimize(const MinimizeRequest& request) = 0;
+  // Breaks springs beyond their limit at the current positions by the policy; returns how many.
+  virtual int64_t break_overstretched(BreakPolicy policy) = 0;
+  // A load increment (kernel_data.hpp, increment_body): prescribed components move by dload times
+  // their velocity, free ones by the secant predictor when the loaded system has a previous
+  // increment (System::x_prev, copied in by load and back by fetch).
+  virtual void load_increment(real dload) = 0;
+  // The next increment starts without extrapolation (after one that broke springs).
+  virtual void forget_increment() = 0;
 };
 
 std::unique_ptr<Backend> make_cpu_backend(int threads, StepChoice step = StepChoice::automatic,

@@ -69,6 +69,7 @@ class CpuBackend final : public Backend {
       fs_[c].assign(fused_ ? 0 : static_cast<size_t>(model_.m) + 1, 0);
       xn_[c].assign(fused_ && !mixed_ ? static_cast<size_t>(model_.n) : 0, 0);
       for (auto* a : {&xr_[c], &u_[c], &un_[c], &vm_[c]}) a->assign(mixed_ ? static_cast<size_t>(model_.n) : 0, 0);
+      xprev_[c] = sys.x_prev[c];
     }
     forces_valid_ = sys.forces_valid;
   }
@@ -95,6 +96,7 @@ class CpuBackend final : public Backend {
       sys.x[c] = x_[c];
       sys.v[c] = v_[c];
       sys.f[c] = f_[c];
+      sys.x_prev[c] = xprev_[c];
     }
     model_.unpermute_codes(model_.code, sys.cutoff_code);
     sys.forces_valid = forces_valid_;
@@ -138,6 +140,37 @@ class CpuBackend final : public Backend {
     });
   }
 
+  MinimizeResult minimize(const MinimizeRequest& rq) override {
+    MinimizeResult out;
+    dispatch([&](auto p) { out = run_fire(p, rq); });
+    forces_valid_ = false;  // the minimiser's forces, not a step's
+    return out;
+  }
+
+  int64_t break_overstretched(BreakPolicy policy) override {
+    int64_t count = 0;
+    dispatch([&](auto p) { count = break_springs(p, policy); });
+    if (count > 0) forces_valid_ = false;
+    return count;
+  }
+
+  void load_increment(real dload) override {
+    const bool extrapolate = !xprev_[0].empty();
+    for (int c = 0; c < model_.dim; ++c) xprev_[c].resize(static_cast<size_t>(model_.n));
+    dispatch([&](auto p) {
+#pragma omp parallel for schedule(static) num_threads(threads_)
+      for (int64_t i = 0; i < p.n; ++i) increment_body(p, i, dload, extrapolate);
+    });
+    forces_valid_ = false;
+  }
+
+  void forget_increment() override {
+    dispatch([&](auto p) {
+#pragma omp parallel for schedule(static) num_threads(threads_)
+      for (int64_t i = 0; i < p.n; ++i) forget_increment_body(p, i);
+    });
+  }
+
   int64_t first_unstable() override {
     int64_t first = model_.n;
     dispatch([&](auto p) {
@@ -160,6 +193,7 @@ class CpuBackend final : public Backend {
       p.v[c] = v_[c].data();
       p.f[c] = f_[c].data();
       p.fs[c] = fs_[c].data();
+      p.xprev[c] = xprev_[c].data();
     }
     p.type = model_.type.data();
     p.mass = model_.mass.data();
@@ -268,6 +302,106 @@ class CpuBackend final : public Backend {
     }
   }
 
+  // The FIRE iteration (physics/fire.hpp) over the passes of kernel_data.hpp.
+  template <int D>
+  MinimizeResult run_fire(const KernelData<D>& p, const MinimizeRequest& rq) {
+    const int64_t n = p.n;
+#pragma omp parallel for schedule(static) num_threads(threads_)
+    for (int64_t i = 0; i < n; ++i)
+      for (int c = 0; c < D; ++c) p.v[c][i] = 0;
+    FireSums sums = fire_forces(p, 0);
+    FireControl ctl = fire_start(rq.fire, rq.ftol, rq.etol, rq.maxiter, sums.energy);
+    for (;;) {
+      fire_begin(ctl, sums);
+      if (ctl.stop != FireStop::running) break;
+      if (ctl.restart) {
+#pragma omp parallel for schedule(static) num_threads(threads_)
+        for (int64_t i = 0; i < n; ++i) fire_back_body(p, i, ctl.dt, ctl.prm.halfstepback);
+        sums = fire_forces(p, ctl.dt);
+      }
+      fire_limit(ctl, sums.vmax);
+#pragma omp parallel for schedule(static) num_threads(threads_)
+      for (int64_t i = 0; i < n; ++i) fire_move_body(p, i, ctl.dtv, ctl.mix, ctl.scale1, ctl.scale2);
+      sums = fire_forces(p, 0);
+      fire_end(ctl, sums);
+      if (ctl.stop != FireStop::running) break;
+    }
+#pragma omp parallel for schedule(static) num_threads(threads_)
+    for (int64_t i = 0; i < n; ++i)
+      for (int c = 0; c < D; ++c) p.v[c][i] = 0;
+    return {ctl.iter, ctl.stop, std::sqrt(sums.fmax2), sums.energy};
+  }
+
+  // relax_force_body over every particle, its terms reduced by fire_tree: per block of
+  // kFireBlock particles, then the block partials in groups of kFireBlock until one is left.
+  template <int D>
+  FireSums fire_forces(const KernelData<D>& p, real restart_dt) {
+    const int64_t nblocks = (p.n + kFireBlock - 1) / kFireBlock;
+    fire_partial_.assign(static_cast<size_t>(std::max<int64_t>(nblocks, 1)), FireTerms{});
+#pragma omp parallel for schedule(static) num_threads(threads_)
+    for (int64_t b = 0; b < nblocks; ++b) {
+      FireTerms t[kFireBlock];
+      const int64_t first = b * kFireBlock;
+      for (int k = 0; k < kFireBlock; ++k)
+        if (first + k < p.n) t[k] = relax_force_body(p, first + k, restart_dt);
+      fire_tree(t);
+      fire_partial_[b] = t[0];
+    }
+    while (fire_partial_.size() > 1) {
+      const size_t groups = (fire_partial_.size() + kFireBlock - 1) / kFireBlock;
+      for (size_t g = 0; g < groups; ++g) {
+        FireTerms t[kFireBlock];
+        for (size_t k = 0; k < kFireBlock && g * kFireBlock + k < fire_partial_.size(); ++k)
+          t[k] = fire_partial_[g * kFireBlock + k];
+        fire_tree(t);
+        fire_partial_[g] = t[0];
+      }
+      fire_partial_.resize(groups);
+    }
+    return fire_sums(fire_partial_[0]);
+  }
+
+  // Breaks by the policy the springs overstretch_body finds; ties of `one` go to the lowest index.
+  template <int D>
+  int64_t break_springs(const KernelData<D>& p, BreakPolicy policy) {
+    const int64_t m = p.m;
+    int64_t count = 0;
+    real best = 0;
+    int64_t worst = -1;
+#pragma omp parallel num_threads(threads_)
+    {
+      real my_best = 0;
+      int64_t my_worst = -1, my_count = 0;
+#pragma omp for schedule(static) nowait
+      for (int64_t s = 0; s < m; ++s) {
+        const real over = overstretch_body(p, s);
+        if (over <= 0) continue;
+        ++my_count;
+        if (over > my_best) {  // ascending s within a thread: the first of equals is kept
+          my_best = over;
+          my_worst = s;
+        }
+      }
+#pragma omp critical
+      {
+        count += my_count;
+        if (my_worst >= 0 && (my_best > best || (my_best == best && my_worst < worst))) {
+          best = my_best;
+          worst = my_worst;
+        }
+      }
+    }
+    if (count == 0) return 0;
+    if (policy == BreakPolicy::one) {
+      p.code[worst] = 0;
+      return 1;
+    }
+#pragma omp parallel for schedule(static) num_threads(threads_)
+    for (int64_t s = 0; s < m; ++s)
+      if (overstretch_body(p, s) > 0) p.code[s] = 0;
+    return count;
+  }
+
   template <int D>
   void totals_into(const KernelData<D>& p, const Segment& part, Observation& o) {
     o.pe = block_sum(part.s0, part.m, threads_, [&](int64_t s) { return spring_energy_body(p, s); });
@@ -304,11 +438,12 @@ class CpuBackend final : public Backend {
   FlatModel model_;
   RunParams params_;
   bool mixed_;
-  std::array<std::vector<real>, 3> x_, v_, f_, fs_, xn_;
+  std::array<std::vector<real>, 3> x_, v_, f_, fs_, xn_, xprev_;
   std::array<std::vector<float>, 3> xr_, u_, un_, vm_;  // mixed precision only
   bool forces_valid_ = false;
   bool fused_ = false;
   SlotModel slots_;
+  std::vector<FireTerms> fire_partial_;
 };
 
 }  // namespace

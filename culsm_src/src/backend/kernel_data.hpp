@@ -32,6 +32,7 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "physics/fire.hpp"
 #include "physics/integrator.hpp"
 #include "physics/precision.hpp"
 #include "physics/spring_law.hpp"
@@ -125,6 +126,7 @@ struct KernelData {
   float* un[D] = {};
   float* vm[D] = {};
   int64_t drift = 0;  // mixed: drifts of the batch before this step's (fold_out_body)
+  real* xprev[D] = {};  // quasi-static: positions before the last load increment (increment_body)
   real dt = 0;
   real damping = 0;
   real runaway_v2 = INFINITY;  // squared speed that flags a blow-up (FlatModel::runaway_v2)
@@ -527,6 +529,153 @@ CULSM_HD bool finite_body(const KernelData<D>& p, int64_t i) {
     v2 += p.v[c][i] * p.v[c][i];
   }
   return ok && v2 <= p.runaway_v2;  // also false for NaN
+}
+
+// ---- Minimisation (physics/fire.hpp): the passes of one FIRE iteration ----
+//   relax_force_body  forces under the equilibrium law (engaged_at_rest) gathered per particle in
+//                     slot order, prescribed components zeroed (their springs' pull is the
+//                     reaction, observed separately), and the particle's terms of FireSums
+//   fire_back_body    after an uphill step: half a step back (LAMMPS halfstepback), v = 0
+//   fire_move_body    semi-implicit Euler kick, FIRE mixing, drift
+// Each spring is evaluated at both ends from the same positions, so the two ends get bitwise
+// opposite forces and every particle writes only its own data (no atomics, any thread count).
+// The terms are reduced over blocks of kFireBlock particles by fire_tree, and the block partials
+// again by fire_tree in groups of kFireBlock: the CUDA block tree's order, on both backends.
+
+constexpr int kFireBlock = 256;
+
+// A particle's (or a block's) share of FireSums: sums in s[0..3] (v.f, v.v, f.f, energy), maxima
+// in the other two (largest |v| component, largest |f|^2).
+struct FireTerms {
+  real vf = 0, vv = 0, ff = 0, energy = 0, vmax = 0, fmax2 = 0;
+};
+
+CULSM_HD void fire_combine(FireTerms& a, const FireTerms& b) {
+  a.vf += b.vf;
+  a.vv += b.vv;
+  a.ff += b.ff;
+  a.energy += b.energy;
+  a.vmax = fmax(a.vmax, b.vmax);
+  a.fmax2 = fmax(a.fmax2, b.fmax2);
+}
+
+// The reduction tree over kFireBlock terms (t[k] += t[k + stride], stride = kFireBlock / 2 ... 1),
+// as the CUDA backend's shared-memory tree runs it; t[0] holds the result.
+inline void fire_tree(FireTerms* t) {
+  for (int stride = kFireBlock / 2; stride > 0; stride /= 2)
+    for (int k = 0; k < stride; ++k) fire_combine(t[k], t[k + stride]);
+}
+
+CULSM_HD FireSums fire_sums(const FireTerms& t) {
+  FireSums s;
+  s.vf = t.vf;
+  s.vv = t.vv;
+  s.ff = t.ff;
+  s.energy = t.energy;
+  s.vmax = t.vmax;
+  s.fmax2 = t.fmax2;
+  return s;
+}
+
+// restart_dt > 0: the iteration restarts from v = 0, and vmax is that of v = restart_dt F / m
+// (LAMMPS' velocity estimate for the move limit); otherwise that of the current velocities.
+template <int D>
+CULSM_HD FireTerms relax_force_body(const KernelData<D>& p, int64_t i, real restart_dt) {
+  real force[D];
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) force[c] = 0;
+  real energy = 0;
+  for (int slot = 0; slot < p.width; ++slot) {
+    const int32_t e = p.entry[slot * p.n + i];
+    const int32_t s = e >> 1;
+    const int32_t j = (e & 1) ? p.si[s] : p.sj[s];
+    real d[D];
+    real r2 = 0;
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) {
+      d[c] = p.x[c][j] - p.x[c][i];
+      r2 += d[c] * d[c];
+    }
+    real es = 0;
+    const real fac = rest_force_factor(p.k[s], p.r0[s], p.code[s], r2, es);
+    energy += es;
+    CULSM_UNROLL
+    for (int c = 0; c < D; ++c) force[c] += fac * d[c];
+  }
+  const int32_t t = p.type[i];
+  const int32_t mask = p.fixed_mask[t];
+  const real dtfm = restart_dt / p.mass[t];
+  FireTerms out;
+  out.energy = real(0.5) * energy;  // half of each spring at either end
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    const real fc = ((mask >> c) & 1) ? real(0) : force[c];
+    const real vc = p.v[c][i];
+    p.f[c][i] = fc;
+    out.vf += vc * fc;
+    out.vv += vc * vc;
+    out.ff += fc * fc;
+    out.vmax = fmax(out.vmax, fabs(restart_dt > real(0) ? dtfm * fc : vc));
+  }
+  out.fmax2 = out.ff;
+  return out;
+}
+
+template <int D>
+CULSM_HD void fire_back_body(const KernelData<D>& p, int64_t i, real dt, bool halfstepback) {
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    if (halfstepback) p.x[c][i] -= real(0.5) * dt * p.v[c][i];
+    p.v[c][i] = 0;
+  }
+}
+
+// Prescribed components have f = 0 and v = 0 here, so they do not move.
+template <int D>
+CULSM_HD void fire_move_body(const KernelData<D>& p, int64_t i, real dtv, bool mix, real scale1, real scale2) {
+  const real dtfm = dtv / p.mass[p.type[i]];
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    const real fc = p.f[c][i];
+    real vc = p.v[c][i] + dtfm * fc;
+    if (mix) vc = scale1 * vc + scale2 * fc;
+    p.v[c][i] = vc;
+    p.x[c][i] += dtv * vc;
+  }
+}
+
+// A load increment: every prescribed component moves by dload times its velocity (the arithmetic
+// of a dynamic step's drift, initial_integrate, with DT = dload). With `extrapolate` each free
+// component first repeats its move over the previous increment, x += x - x_prev: the secant
+// predictor, exact for a linear response, so an elastic increment starts at its equilibrium to
+// second order instead of at the old one with only the grips moved. xprev takes x before the move.
+template <int D>
+CULSM_HD void increment_body(const KernelData<D>& p, int64_t i, real dload, bool extrapolate) {
+  const int32_t t = p.type[i];
+  const int32_t mask = p.fixed_mask[t];
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) {
+    const real xc = p.x[c][i];
+    if ((mask >> c) & 1) p.x[c][i] = xc + dload * p.v_fixed[3 * t + c];
+    else if (extrapolate) p.x[c][i] = xc + (xc - p.xprev[c][i]);
+    p.xprev[c][i] = xc;
+  }
+}
+
+// After an increment that broke springs: its jump is no trend, so the next increment starts from
+// here (a zero secant).
+template <int D>
+CULSM_HD void forget_increment_body(const KernelData<D>& p, int64_t i) {
+  CULSM_UNROLL
+  for (int c = 0; c < D; ++c) p.xprev[c][i] = p.x[c][i];
+}
+
+// Spring s beyond its limit at the relaxed positions: how far (r^2 / RC^2 > 1), else 0.
+template <int D>
+CULSM_HD real overstretch_body(const KernelData<D>& p, int64_t s) {
+  const real r2 = spring_length2(p, s);
+  const real code = p.code[s];
+  return overstretched(code, r2) ? r2 / code : real(0);
 }
 
 }  // namespace culsm

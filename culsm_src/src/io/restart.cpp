@@ -15,8 +15,9 @@ namespace culsm {
 namespace {
 
 constexpr char kMagic[8] = {'C', 'U', 'L', 'S', 'M', 'R', 'S', 'T'};
-// 1: the state; 2: and the thermo CSV. Both are read.
-constexpr uint32_t kVersion = 2;
+// 1: the state; 2: and the thermo CSV; 3: and the quasi-static predictor's positions and tally.
+// All are read.
+constexpr uint32_t kVersion = 3;
 
 // Every field after the magic and the version, in file order: the one list the writer, the
 // scanner and the reader walk, so they cannot disagree on the format. S is System or const
@@ -50,6 +51,10 @@ void fields(Archive& ar, S& sys, T& thermo_csv, uint32_t version) {
   ar.vec(sys.fix_origin);
   ar.pod(sys.halt_peak);
   if (version >= 2) ar.text(thermo_csv);
+  if (version >= 3) {
+    for (int c = 0; c < 3; ++c) ar.vec(sys.x_prev[c]);
+    ar.pod(sys.qs_tally);
+  }
 }
 
 class Out {
@@ -182,6 +187,9 @@ Checkpoint read_restart(const std::string& path) {
             sys.r0.size() == m && sys.cutoff_code.size() == m && sys.fix_anchor.size() == nt &&
             sys.fix_origin.size() == nt && (sys.dim == 2 || sys.dim == 3) && nt >= 2;
   for (int c = 0; c < 3; ++c) ok = ok && sys.x[c].size() == n && sys.v[c].size() == n && sys.f[c].size() == n;
+  for (int c = 0; c < 3; ++c)  // the predictor's positions: none, or the scene's components
+    ok = ok && (sys.x_prev[c].empty() || (sys.x_prev[c].size() == n && c < sys.dim)) &&
+         sys.x_prev[c].empty() == (sys.x_prev[0].empty() || c >= sys.dim);
   for (size_t i = 0; ok && i < n; ++i) ok = sys.type[i] >= 1 && static_cast<size_t>(sys.type[i]) < nt;
   for (size_t s = 0; ok && s < m; ++s)
     ok = sys.si[s] >= 0 && static_cast<size_t>(sys.si[s]) < n && sys.sj[s] >= 0 && static_cast<size_t>(sys.sj[s]) < n;

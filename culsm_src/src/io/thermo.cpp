@@ -107,9 +107,16 @@ std::vector<std::string> ThermoWriter::header(const System& sys) {
   return h;
 }
 
-void ThermoWriter::write(const System& sys, const Observation& obs, const std::string& provenance) {
+void ThermoWriter::write(const System& sys, const Observation& obs, const std::string& provenance,
+                         bool quasistatic) {
+  const QuasiStaticTally* qs = quasistatic ? &sys.qs_tally : nullptr;
+  if (started_ && quasistatic_ != quasistatic)
+    throw InputError((csv_path_.empty() ? std::string("thermo") : csv_path_) +
+                     ": a thermo CSV holds rows of one kind; give `quasistatic` and `run` their own `thermo` command");
   if (!started_) {
-    const auto h = header(sys);
+    quasistatic_ = quasistatic;
+    auto h = header(sys);
+    if (qs) h.insert(h.end(), {"iterations", "breaks", "fmax", "converged"});
     if (csv_) start_csv(h, provenance);
     if (!quiet_) {  // the table has the CSV's columns
       std::printf("%10s %14s %22s %22s %22s %10s %10s", "step", "time", "pe", "ke", "etotal", "intact", "broken");
@@ -130,6 +137,7 @@ void ThermoWriter::write(const System& sys, const Observation& obs, const std::s
     *csv_ << sys.step << ',' << sys.time() << ',' << values[0] << ',' << values[1] << ',' << values[2] << ','
           << obs.intact << ',' << obs.broken;
     for (size_t c = 3; c < values.size(); ++c) *csv_ << ',' << values[c];
+    if (qs) *csv_ << ',' << qs->iterations << ',' << qs->breaks << ',' << qs->fmax << ',' << qs->converged;
     *csv_ << '\n';
     csv_->flush();
   }
@@ -137,6 +145,9 @@ void ThermoWriter::write(const System& sys, const Observation& obs, const std::s
     std::printf("%10lld %14.6g %22.15g %22.15g %22.15g %10lld %10lld", static_cast<long long>(sys.step), sys.time(),
                 obs.pe, obs.ke, obs.pe + obs.ke, static_cast<long long>(obs.intact), static_cast<long long>(obs.broken));
     for (size_t c = 3; c < values.size(); ++c) std::printf(" %22.15g", values[c]);
+    if (qs)
+      std::printf(" %22lld %22lld %22.15g %22d", static_cast<long long>(qs->iterations),
+                  static_cast<long long>(qs->breaks), qs->fmax, qs->converged);
     std::printf("\n");
     std::fflush(stdout);
   }

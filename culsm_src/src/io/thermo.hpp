@@ -35,7 +35,9 @@ class ThermoWriter {
   void continue_from(CarriedThermo carried);
   // One row for the current step; columns are fixed by the first row, which is preceded by the
   // provenance line in the CSV.
-  void write(const System& sys, const Observation& obs, const std::string& provenance);
+  // A quasistatic run's rows (quasistatic set) add System::qs_tally: iterations, breaks, fmax and
+  // converged; one CSV holds rows of one kind (a mix is an input error).
+  void write(const System& sys, const Observation& obs, const std::string& provenance, bool quasistatic = false);
   // At a checkpoint: publishes the CSV under its final name and returns it for the checkpoint
   // to carry ("" without a CSV).
   std::string checkpoint();
@@ -53,6 +55,7 @@ class ThermoWriter {
   std::vector<int> fixed_types_;
   std::vector<std::array<bool, 3>> fixed_components_;
   bool started_ = false;
+  bool quasistatic_ = false;  // the rows' kind, fixed by the first
 };
 
 }  // namespace culsm

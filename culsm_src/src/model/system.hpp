@@ -41,6 +41,17 @@ struct SpringType {
 };
 static_assert(sizeof(SpringType) == 1 + 3 + 4 + 32, "SpringType must have no padding");
 
+// Quasi-static increments since the previous thermo row (io/thermo.hpp). Part of the state, so a
+// run resumed at a row's step writes that row again with the same numbers.
+struct QuasiStaticTally {
+  int64_t iterations = 0;  // FIRE iterations
+  int64_t breaks = 0;      // springs broken
+  real fmax = 0;           // largest free-particle force after the last relaxation
+  int32_t converged = 1;   // 1: every relaxation stopped by FTOL or ETOL
+  int32_t reported = 0;    // 1: a row has shown these; the next increment starts a new tally
+};
+static_assert(sizeof(QuasiStaticTally) == 32, "QuasiStaticTally must have no padding");
+
 struct System {
   int dim = 2;
   Box box;
@@ -72,6 +83,12 @@ struct System {
   std::vector<std::array<real, 3>> fix_origin;
   // `halt failure`: largest reaction seen so far in this scene.
   real halt_peak = 0;
+  // Quasi-static loading's secant predictor (app/quasistatic.cpp): the positions before the last
+  // load increment (equal to x after an increment that broke springs); empty when there is none.
+  // Commands that change the loading or the model clear it.
+  std::array<std::vector<real>, 3> x_prev;
+  // What the thermo row of a quasistatic run adds: the increments since the previous row.
+  QuasiStaticTally qs_tally;
 
   real time() const { return time_origin + static_cast<real>(step - step_origin) * dt; }
 

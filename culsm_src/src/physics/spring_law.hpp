@@ -59,4 +59,29 @@ CULSM_HD real spring_energy(real k, real r0, real code, real r2) {
   return e;
 }
 
+// The law at mechanical equilibrium (minimisation, physics/fire.hpp): an intact irreversible spring
+// is linear elastic at any length, since whether it breaks is decided on the relaxed state, not
+// on a trial configuration of the minimiser (LAMMPS: bond_style harmonic, then bonds beyond RC
+// deleted); a reversible spring carries force exactly while r <= RC, as in dynamics.
+CULSM_HD bool engaged_at_rest(real code, real r2) { return (code > real(0)) | ((code < real(0)) & (r2 <= -code)); }
+
+// An intact irreversible spring stretched past RC: to be broken once the state is relaxed.
+CULSM_HD bool overstretched(real code, real r2) { return (code > real(0)) & (r2 > code); }
+
+// Force factor (F_i = f (x_j - x_i)) and energy of a spring under the equilibrium law, with the
+// rounding of spring_force_factor and spring_energy.
+CULSM_HD real rest_force_factor(real k, real r0, real code, real r2, real& energy) {
+  const real r = sqrt(r2);
+  const real dr = r - r0;
+  const real f = k * dr / r;
+  real e = real(0.5) * k * dr * dr;
+  if (is_reversible(code)) {
+    const real drc = sqrt(-code) - r0;
+    e -= real(0.5) * k * drc * drc;
+  }
+  const bool on = engaged_at_rest(code, r2);
+  energy = on ? e : real(0);
+  return on ? f : real(0);
+}
+
 }  // namespace culsm

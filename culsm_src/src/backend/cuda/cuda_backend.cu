@@ -19,6 +19,7 @@
 #include "backend/backend.hpp"
 #include "backend/device_arrays.hpp"
 #include "backend/cuda/cluster_launch.hpp"
+#include "backend/cuda/fire_kernels.cuh"
 #include "backend/kernel_data.hpp"
 #include "io/errors.hpp"
 
@@ -561,6 +562,7 @@ class DeviceBuffer {
     if (n > size_) resize(n);
   }
   T* get() const { return ptr_; }
+  size_t size() const { return size_; }
 
  private:
   T* ptr_ = nullptr;
@@ -695,6 +697,7 @@ class CudaBackend final : public Backend {
       fs_[c].resize(fused_ ? 0 : m1);  // per-spring forces: two-pass step only
       xn_[c].resize(fused_ && !mixed_ ? n : 0);  // second position buffer: fused float64 step only
       for (auto* b : {&xr_[c], &u_[c], &un_[c], &vm_[c]}) b->resize(mixed_ ? n : 0);
+      xprev_[c].upload(sys.x_prev[c], stream_);
     }
     type_.upload(model_.type, stream_);
     mass_.upload(model_.mass, stream_);
@@ -761,6 +764,7 @@ class CudaBackend final : public Backend {
       x_[c].download(sys.x[c], n, stream_);
       v_[c].download(sys.v[c], n, stream_);
       f_[c].download(sys.f[c], n, stream_);
+      xprev_[c].download(sys.x_prev[c], xprev_[c].size(), stream_);
     }
     std::vector<real> code;
     code_.download(code, static_cast<size_t>(model_.m) + 1, stream_);
@@ -811,7 +815,95 @@ class CudaBackend final : public Backend {
 
   int64_t first_unstable() override { return inspect_all({}).first_unstable; }
 
+  // FIRE on the device (fire_kernels.cuh): chunks of kFireChunk iterations replayed as one graph,
+  // the host reading only the stop flag between chunks.
+  MinimizeResult minimize(const MinimizeRequest& rq) override {
+    const int64_t blocks = std::max<int64_t>(1, (model_.n + kFireBlock - 1) / kFireBlock);
+    fire_partial_.resize(static_cast<size_t>(blocks));
+    fire_dev_.resize(1);
+    FireDevice* host = fire_host_.reserve(1);
+    dispatch([&](auto p) {
+      zero_velocity_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p);
+      CULSM_CUDA_CHECK(cudaMemsetAsync(fire_dev_.get(), 0, sizeof(FireDevice), stream_));  // stop: running
+      fire_force_kernel<<<blocks, kFireBlock, 0, stream_>>>(p, fire_dev_.get(), false, fire_partial_.get());
+      fire_control_kernel<<<1, kFireBlock, 0, stream_>>>(fire_dev_.get(), fire_partial_.get(), blocks, FireStage::start,
+                                                         rq.fire, rq.ftol, rq.etol, rq.maxiter);
+    });
+    CULSM_CUDA_CHECK(cudaGetLastError());
+    // fire_end stops at maxiter, so this ends; chunks past the stop do nothing.
+    for (;;) {
+      CULSM_CUDA_CHECK(cudaGraphLaunch(fire_chunk_graph(blocks), stream_));
+      CULSM_CUDA_CHECK(cudaMemcpyAsync(host, fire_dev_.get(), sizeof(FireDevice), cudaMemcpyDeviceToHost, stream_));
+      CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
+      if (host->ctl.stop != FireStop::running) break;
+    }
+    dispatch([&](auto p) { zero_velocity_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p); });
+    CULSM_CUDA_CHECK(cudaGetLastError());
+    forces_valid_ = false;  // the minimiser's forces, not a step's
+    return {host->ctl.iter, host->ctl.stop, std::sqrt(host->sums.fmax2), host->sums.energy};
+  }
+
+  int64_t break_overstretched(BreakPolicy policy) override {
+    if (model_.m == 0) return 0;
+    scan_dev_.resize(3);
+    unsigned long long* host = scan_host_.reserve(3);
+    const unsigned long long init[3] = {0, 0, ~0ull};
+    CULSM_CUDA_CHECK(cudaMemcpyAsync(scan_dev_.get(), init, sizeof init, cudaMemcpyHostToDevice, stream_));
+    dispatch([&](auto p) {
+      overstretch_scan_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p, scan_dev_.get());
+      overstretch_break_kernel<<<blocks_for(p.m), kBlock, 0, stream_>>>(p, scan_dev_.get(),
+                                                                         policy == BreakPolicy::all);
+      if (policy == BreakPolicy::one) break_one_kernel<<<1, 1, 0, stream_>>>(code_.get(), scan_dev_.get());
+    });
+    CULSM_CUDA_CHECK(cudaGetLastError());
+    CULSM_CUDA_CHECK(cudaMemcpyAsync(host, scan_dev_.get(), 3 * sizeof *host, cudaMemcpyDeviceToHost, stream_));
+    CULSM_CUDA_CHECK(cudaStreamSynchronize(stream_));
+    const int64_t count = static_cast<int64_t>(host[0]);
+    if (count > 0) forces_valid_ = false;
+    return policy == BreakPolicy::one ? std::min<int64_t>(count, 1) : count;
+  }
+
+  void load_increment(real dload) override {
+    const bool extrapolate = xprev_[0].size() == static_cast<size_t>(model_.n) && model_.n > 0;
+    for (int c = 0; c < model_.dim; ++c) xprev_[c].resize(static_cast<size_t>(model_.n));
+    dispatch([&](auto p) { increment_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p, dload, extrapolate); });
+    CULSM_CUDA_CHECK(cudaGetLastError());
+    forces_valid_ = false;
+  }
+
+  void forget_increment() override {
+    dispatch([&](auto p) { forget_increment_kernel<<<blocks_for(p.n), kBlock, 0, stream_>>>(p); });
+    CULSM_CUDA_CHECK(cudaGetLastError());
+  }
+
  private:
+  static constexpr int kFireChunk = 32;  // iterations between the host's looks at the stop flag
+
+  // One chunk of FIRE iterations, captured once per loaded model (the pointers it holds).
+  cudaGraphExec_t fire_chunk_graph(int64_t blocks) {
+    if (fire_graph_) return fire_graph_;
+    cudaGraph_t graph;
+    CULSM_CUDA_CHECK(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeThreadLocal));
+    dispatch([&](auto p) {
+      FireDevice* fire = fire_dev_.get();
+      FireTerms* partial = fire_partial_.get();
+      const int nb = blocks_for(p.n);
+      for (int k = 0; k < kFireChunk; ++k) {
+        fire_begin_kernel<<<1, 1, 0, stream_>>>(fire);
+        fire_back_kernel<<<nb, kBlock, 0, stream_>>>(p, fire);
+        fire_force_kernel<<<blocks, kFireBlock, 0, stream_>>>(p, fire, true, partial);
+        fire_control_kernel<<<1, kFireBlock, 0, stream_>>>(fire, partial, blocks, FireStage::limit, FireParams{}, 0, 0, 0);
+        fire_move_kernel<<<nb, kBlock, 0, stream_>>>(p, fire);
+        fire_force_kernel<<<blocks, kFireBlock, 0, stream_>>>(p, fire, false, partial);
+        fire_control_kernel<<<1, kFireBlock, 0, stream_>>>(fire, partial, blocks, FireStage::end, FireParams{}, 0, 0, 0);
+      }
+    });
+    CULSM_CUDA_CHECK(cudaStreamEndCapture(stream_, &graph));
+    CULSM_CUDA_CHECK(cudaGraphInstantiate(&fire_graph_, graph, 0));
+    CULSM_CUDA_CHECK(cudaGraphDestroy(graph));
+    return fire_graph_;
+  }
+
   template <int D>
   KernelData<D> view() const {
     KernelData<D> p;
@@ -823,6 +915,7 @@ class CudaBackend final : public Backend {
       p.v[c] = v_[c].get();
       p.f[c] = f_[c].get();
       p.fs[c] = fs_[c].get();
+      p.xprev[c] = xprev_[c].get();
     }
     p.type = type_.get();
     p.mass = mass_.get();
@@ -1149,6 +1242,8 @@ class CudaBackend final : public Backend {
   void clear_graphs() {
     for (auto& [len, exec] : graphs_) cudaGraphExecDestroy(exec);
     graphs_.clear();
+    if (fire_graph_) cudaGraphExecDestroy(fire_graph_);
+    fire_graph_ = nullptr;
   }
 
   // Refuses a scene that does not fit before allocating anything: the bytes of every array the
@@ -1217,6 +1312,14 @@ class CudaBackend final : public Backend {
   DeviceBuffer<BlockRange> spring_blocks_dev_, particle_blocks_dev_;
   std::map<int64_t, cudaGraphExec_t> graphs_;
   std::map<std::pair<const void*, int>, int> blocks_per_sm_;  // (kernel, threads per block)
+  // Minimisation and quasi-static loading.
+  std::array<DeviceBuffer<real>, 3> xprev_;  // System::x_prev
+  DeviceBuffer<FireTerms> fire_partial_;
+  DeviceBuffer<FireDevice> fire_dev_;
+  PinnedArray<FireDevice> fire_host_;
+  DeviceBuffer<unsigned long long> scan_dev_;
+  PinnedArray<unsigned long long> scan_host_;
+  cudaGraphExec_t fire_graph_ = nullptr;
 };
 
 }  // namespace
