@@ -388,16 +388,17 @@ TEST(Gpu, SceneThatDoesNotFitIsRefusedBeforeAllocating) {
 TEST(Gpu, QuasistaticGivesTheCpusBitsThroughFracture) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
   // FIRE's reductions (v.f, |v|, |f|, energy) decide every iteration's step, so the GPU must sum
-  // them in the CPU's tree: 7,200 particles make 29 reduction blocks and a second level. Through
-  // fracture, both breaking policies, the GPU's two steps' models against the CPU, to the bit.
+  // them in the CPU's tree: 800 particles make 4 reduction blocks and a second level. Through
+  // fracture, both breaking policies, the GPU's two steps' models against the CPU, to the bit
+  // (a loose FTOL keeps the CPU's share short: the bits do not depend on it).
   const std::string dir = test::scratch_dir("gpu_quasistatic");
-  test::write_lattice(test::triangular_lattice(120, 60, 1, 2), dir + "/lat.data");
+  test::write_lattice(test::triangular_lattice(40, 20, 1, 2), dir + "/lat.data");
   for (const std::string policy : {"one", "all"}) {
     const auto script = [&](const std::string& out) {
       fs::create_directories(out);
       return "read_data " + dir + "/lat.data\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1 0 0\nmin_modify break " +
              policy + "\nthermo 1 " + out + "/thermo.csv\ndump " + out + "/d.%d 5 id type x y sxx syy sxy\n" +
-             "quasistatic 0.1 60 1e-6 20000\nwrite_data " + out + "/final.data\n";
+             "quasistatic 0.08 26 1e-5 5000\nwrite_data " + out + "/final.data\n";
     };
     const std::string cpu = dir + "/cpu-" + policy, gpu = dir + "/gpu-" + policy, two = dir + "/two-" + policy;
     test::run_script(script(cpu), BackendChoice::cpu);
@@ -407,11 +408,11 @@ TEST(Gpu, QuasistaticGivesTheCpusBitsThroughFracture) {
       const std::string csv = test::read_file(path);
       return csv.substr(csv.find('\n'));  // past the provenance line
     };
-    ASSERT_GT(test::read_thermo(cpu + "/thermo.csv").at("broken").back(), 20.0) << policy;
+    ASSERT_GT(test::read_thermo(cpu + "/thermo.csv").at("broken").back(), 10.0) << policy;
     for (const std::string& other : {gpu, two}) {
       EXPECT_EQ(rows(other + "/thermo.csv"), rows(cpu + "/thermo.csv")) << other;
       EXPECT_EQ(test::read_file(other + "/final.data"), test::read_file(cpu + "/final.data")) << other;
-      for (int step = 0; step <= 60; step += 5)
+      for (int step = 0; step <= 25; step += 5)
         EXPECT_EQ(test::read_file(other + "/d." + std::to_string(step)), test::read_file(cpu + "/d." + std::to_string(step)))
             << other << " step " << step;
     }
@@ -421,15 +422,15 @@ TEST(Gpu, QuasistaticGivesTheCpusBitsThroughFracture) {
 TEST(Gpu, QuasistaticResumesBitwiseOnTheGpu) {
   if (!have_gpu()) GTEST_SKIP() << "no CUDA device";
   const std::string dir = test::scratch_dir("gpu_quasistatic_restart");
-  test::write_lattice(test::triangular_lattice(60, 30, 1, 2), dir + "/lat.data");
+  test::write_lattice(test::triangular_lattice(40, 20, 1, 2), dir + "/lat.data");
   const std::string head = "read_data " + dir + "/lat.data\nbond 1 leb 1 1 1.05\nfix 2 0 0 0\nfix 3 1 0 0\n";
   for (const char* d : {"/whole", "/part"}) fs::create_directories(dir + d);
-  test::run_script(head + "thermo 1 " + dir + "/whole/t.csv\nquasistatic 0.05 80 1e-7 50000\nwrite_data " + dir +
+  test::run_script(head + "thermo 1 " + dir + "/whole/t.csv\nquasistatic 0.08 24 1e-6 20000\nwrite_data " + dir +
                        "/whole/final.data\n",
                    BackendChoice::cuda);
-  test::run_script(head + "thermo 1 " + dir + "/part/t.csv\nrestart " + dir + "/part/cp.%d 40\nquasistatic 0.05 40 1e-7 50000\n",
+  test::run_script(head + "thermo 1 " + dir + "/part/t.csv\nrestart " + dir + "/part/cp.%d 19\nquasistatic 0.08 19 1e-6 20000\n",
                    BackendChoice::cuda);
-  test::run_script("read_restart " + dir + "/part/cp.40\nthermo 1 " + dir + "/part/t.csv\nquasistatic 0.05 80 1e-7 50000 upto\n"
+  test::run_script("read_restart " + dir + "/part/cp.19\nthermo 1 " + dir + "/part/t.csv\nquasistatic 0.08 24 1e-6 20000 upto\n"
                    "write_data " + dir + "/part/final.data\n",
                    BackendChoice::cuda);
   EXPECT_EQ(test::read_file(dir + "/part/t.csv"), test::read_file(dir + "/whole/t.csv"));

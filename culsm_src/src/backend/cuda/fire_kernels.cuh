@@ -147,6 +147,8 @@ __global__ void overstretch_break_kernel(KernelData<D> p, unsigned long long* sc
     atomicMin(&scan[2], static_cast<unsigned long long>(s));
 }
 
-__global__ void break_one_kernel(real* code, const unsigned long long* scan) { code[scan[2]] = 0; }
+__global__ void break_one_kernel(real* code, const unsigned long long* scan) {
+  if (scan[0] > 0) code[scan[2]] = 0;  // none beyond: scan[2] is still its initial ~0
+}
 
 }  // namespace culsm
