@@ -34,8 +34,12 @@ const char* stop_name(FireStop stop) {
 
 bool converged(FireStop stop) { return stop == FireStop::ftol || stop == FireStop::etol; }
 
-// FIRE's dt and dmax where `min_modify` left them: the Gershgorin bound of the velocity Verlet
-// limit (2 / omega_max, which semi-implicit Euler shares) and kDmaxOfRestLength.
+// FIRE's dt and dmax where `min_modify` left them. dt: the Gershgorin bound of the velocity
+// Verlet limit (2 / omega_max, which semi-implicit Euler shares) over tmax, so that FIRE's largest
+// step tmax dt is the bound: the LAMMPS habit (dt the MD step, about a tenth of the limit). With
+// dt at the bound itself FIRE's grown steps pass the limit, and every relaxation after a break
+// then took about ten times the iterations (a 40 x 20 lattice to fracture: 206k against 21k,
+// the same springs broken). dmax: kDmaxOfRestLength.
 MinimizeRequest request_for(const Session& s, real ftol, int64_t maxiter, real etol, const Where& at) {
   if (!(ftol > 0) || !std::isfinite(ftol)) fail(at, "FTOL must be a positive number");
   if (maxiter < 1) fail(at, "MAXITER must be >= 1");
@@ -46,7 +50,7 @@ MinimizeRequest request_for(const Session& s, real ftol, int64_t maxiter, real e
   rq.etol = etol;
   rq.maxiter = maxiter;
   if (rq.fire.dt <= 0) {
-    rq.fire.dt = estimate_stability(s.sys).dt_max;
+    rq.fire.dt = estimate_stability(s.sys).dt_max / rq.fire.tmax;
     if (!std::isfinite(rq.fire.dt)) rq.fire.dt = 1;  // nothing can vibrate: any step relaxes nothing
   }
   if (rq.fire.dmax <= 0) {
