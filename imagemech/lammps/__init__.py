@@ -1,7 +1,9 @@
-"""LAMMPS reference runs: the mpich wheel's MPI library, matched inputs, in-process and MPI runs."""
+"""LAMMPS reference runs: the mpich wheel's MPI library, matched inputs, in-process and MPI runs, and the
+quasi-static twin of CuLSM's ``quasistatic`` (:mod:`imagemech.lammps.quasistatic`)."""
 
 from imagemech.lammps.input import NEIGHBOR_SETTINGS, thermo_columns, to_lammps_input
 from imagemech.lammps.mpi import lmp_executable, mpi_environment, mpi_library, mpiexec, preload_mpi
+from imagemech.lammps.quasistatic import QuasiStaticResult, run_quasistatic
 from imagemech.lammps.runner import LammpsError, LammpsRun, run, run_inprocess, run_mpi
 from imagemech.lammps.scene_run import LammpsSceneResult, run_lammps_scene, write_lammps_data
 from imagemech.lammps.styles import BREAK_METHODS, BondTypeMap, LammpsBondType, bond_type_map
@@ -19,6 +21,6 @@ __all__ = [
     "NEIGHBOR_SETTINGS", "thermo_columns", "to_lammps_input",
     "lmp_executable", "mpi_environment", "mpi_library", "mpiexec", "preload_mpi",
     "LammpsError", "LammpsRun", "run", "run_inprocess", "run_mpi",
-    "LammpsSceneResult", "run_lammps_scene", "write_lammps_data",
+    "LammpsSceneResult", "run_lammps_scene", "write_lammps_data", "QuasiStaticResult", "run_quasistatic",
     "BREAK_METHODS", "BondTypeMap", "LammpsBondType", "bond_type_map", "load_lammps",
 ]

@@ -56,6 +56,7 @@ BROKEN_COLUMNS = ("step", "relaxation", "bond", "bond_id", "atom1", "atom2", "ty
 DMAX_OF_REST_LENGTH = 0.01
 # LAMMPS min_style fire as CuLSM runs it (LAMMPS' defaults, spelled out so that a change of
 # LAMMPS' defaults cannot change the twin).
+FIRE_TMAX = 10.0  # LAMMPS' and CuLSM's tmax: FIRE's largest step is tmax times its initial one
 FIRE_SETTINGS = (f"integrator eulerimplicit tmax {FIRE_TMAX!r} tmin 0.02 delaystep 20 dtgrow 1.1 dtshrink 0.5 "
                  "alpha0 0.25 alphashrink 0.99 vdfmax 2000 halfstepback yes initialdelay yes")
 # LAMMPS' stopping criteria that mean "at equilibrium" (CuLSM: FTOL or ETOL).
@@ -178,9 +179,6 @@ def type_masses(scene: Scene, data: LatticeData) -> dict[int, float]:
 
 def fully_prescribed_types(scene: Scene) -> set[int]:
     return {c.type for c in scene.clamps if all(v is not None for v in c.velocity[: scene.dimension])}
-
-
-FIRE_TMAX = 10.0  # LAMMPS' and CuLSM's tmax: FIRE's largest step is tmax times its initial one
 
 
 def default_fire_dt(scene: Scene, data: LatticeData, springs: SpringTable) -> float:
@@ -453,6 +451,10 @@ class QuasiStaticRun:
         self.halted = False
         self.lmp = _Lammps(workdir / "log.lammps")
         self.order = np.arange(data.natoms)  # LAMMPS' local atoms -> data order, set by start()
+        # CuLSM's secant predictor: the positions before the last increment (None: none yet).
+        self.x_prev: np.ndarray | None = None
+        prescribed = {c.type: [v is not None for v in c.velocity[:2]] for c in self.clamps}
+        self.free = np.array([[not p for p in prescribed.get(int(t), [False, False])] for t in data.types])
 
     def positions(self) -> np.ndarray:
         return self.lmp.atoms("x", self.order)
@@ -468,6 +470,25 @@ class QuasiStaticRun:
         self.dump(0)
 
     # -- one increment --
+    def predict(self) -> None:
+        """CuLSM's predictor (culsm_src/README.md): every free component first repeats its move over
+        the previous increment, x + (x - x_prev), with CuLSM's rounding; x_prev takes x."""
+        x = self.positions()
+        if self.x_prev is not None:
+            moved = x[:, :2].copy()
+            moved[self.free] = x[:, :2][self.free] + (x[:, :2][self.free] - self.x_prev[:, :2][self.free])
+            nlocal = int(self.lmp.lmp.extract_global("nlocal"))
+            local = self.lmp.lmp.numpy.extract_atom("x")[:nlocal]
+            local[self.order, :2] = moved  # a view into LAMMPS' own positions
+            # The same moves as commands in the replay file (in.quasistatic), exact in repr.
+            for k in np.flatnonzero(self.free.any(axis=1)):
+                self.lmp.commands.append(f"set atom {int(self.data.ids[k])} x {_num(moved[k, 0])} y {_num(moved[k, 1])}")
+        self.x_prev = x
+
+    def forget(self) -> None:
+        """After an increment that broke springs the next one starts without extrapolation."""
+        self.x_prev = self.positions()
+
     def displace(self) -> None:
         for c in self.clamps:
             d = [0.0 if v is None else self.qs.dload * v for v in c.velocity[:2]]
@@ -510,12 +531,15 @@ class QuasiStaticRun:
         return int(chosen.size)
 
     def increment(self, step: int) -> None:
+        self.predict()
         self.displace()
         round_ = 1
         self.relax(step, round_)
         while self.break_springs(step, round_):
             round_ += 1
             self.relax(step, round_)
+        if round_ > 1:
+            self.forget()
 
     # -- outputs --
     def record(self, step: int, ke: float = 0.0) -> None:

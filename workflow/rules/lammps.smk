@@ -1,4 +1,6 @@
-# The matched LAMMPS twin of a scene, only where outputs.lammps_twin is true.
+# The matched LAMMPS twin of a scene, only where outputs.lammps_twin is true: the dynamic input of
+# imagemech.lammps.input, or, for a scene with `quasistatic`, the driver of
+# imagemech.lammps.quasistatic (one rank; it also leaves broken.csv beside thermo.csv).
 
 
 rule lammps:
@@ -17,6 +19,7 @@ rule lammps:
         ranks=config["lammps"]["ranks"],
         method=config["lammps"]["method"],
         neighbor=config["lammps"]["neighbor"],
+        minimizer=config["lammps"].get("minimizer", "fire"),
     wildcard_constraints:
         scene=only(PLAN.twins),
     threads: config["lammps"]["ranks"]

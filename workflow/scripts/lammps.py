@@ -1,4 +1,5 @@
-# Rule lammps: imagemech.pipeline.runs.lammps_step (log, inputs, outputs and params passed by name).
+# Rule lammps: imagemech.lammps.twin.lammps_twin_step (log, inputs, outputs and params passed by name):
+# the matched dynamic input, or the quasi-static driver when the scene has `quasistatic`.
 from imagemech.pipeline.smk import call
 
-call(snakemake, "imagemech.pipeline.runs:lammps_step")  # noqa: F821 (snakemake is injected)
+call(snakemake, "imagemech.lammps.twin:lammps_twin_step")  # noqa: F821 (snakemake is injected)
