@@ -68,6 +68,42 @@ class Spring:
 
 
 Velocity = tuple[float | None, float | None, float | None]
+BreakPolicy = Literal["one", "all"]
+
+
+@dataclass(frozen=True)
+class QuasiStatic:
+    """Quasi-static loading (CuLSM ``quasistatic``, culsm_src/README.md): ``increments`` load
+    increments, each moving every prescribed clamp component by ``dload`` times its velocity, then
+    relaxing with FIRE to ``ftol`` (largest force on a free particle) within ``maxiter`` iterations
+    (``etol``: relative energy change, 0 = off) and breaking springs beyond their limit by
+    ``policy`` until none is left at that load. ``fire_dt`` / ``dmax``: FIRE's initial time step and
+    largest move per iteration (None: the engine's defaults).
+    """
+
+    dload: float
+    increments: int
+    ftol: float
+    maxiter: int
+    etol: float = 0.0
+    policy: BreakPolicy = "one"
+    fire_dt: float | None = None
+    dmax: float | None = None
+
+    def __post_init__(self) -> None:
+        _finite_positive("quasistatic dload", self.dload)
+        _finite_positive("quasistatic ftol", self.ftol)
+        if self.increments < 0:
+            raise SceneError(f"quasistatic increments must be >= 0, got {self.increments}")
+        if self.maxiter < 1:
+            raise SceneError(f"quasistatic maxiter must be >= 1, got {self.maxiter}")
+        if not (math.isfinite(self.etol) and self.etol >= 0):
+            raise SceneError(f"quasistatic etol must be finite and >= 0, got {self.etol}")
+        if self.policy not in ("one", "all"):
+            raise SceneError(f"quasistatic break policy must be 'one' or 'all', got {self.policy!r}")
+        for name in ("fire_dt", "dmax"):
+            if getattr(self, name) is not None:
+                _finite_positive(f"quasistatic {name}", getattr(self, name))
 
 
 @dataclass(frozen=True)
@@ -126,6 +162,7 @@ class Scene:
     halt_failure: float | None = None
     write_data: str | None = None
     dimension: int = 2
+    quasistatic: QuasiStatic | None = None  # set: `quasistatic` loading instead of `run` (dt, steps unused)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "data_file", Path(self.data_file))
@@ -192,7 +229,14 @@ def to_culsm_script(scene: Scene, *, header: str = "") -> str:
         out.append(f"thermo {scene.thermo_every} {scene.thermo_file}")
     if scene.halt_failure is not None:
         out.append(f"halt failure {_num(scene.halt_failure)}")
-    out.append(f"run {_num(scene.dt)} {scene.steps}")
+    qs = scene.quasistatic
+    if qs is None:
+        out.append(f"run {_num(scene.dt)} {scene.steps}")
+    else:
+        tune = [f"break {qs.policy}"] + ([f"dt {_num(qs.fire_dt)}"] if qs.fire_dt is not None else []) + (
+            [f"dmax {_num(qs.dmax)}"] if qs.dmax is not None else [])
+        out.append("min_modify " + " ".join(tune))
+        out.append(f"quasistatic {_num(qs.dload)} {qs.increments} {_num(qs.ftol)} {qs.maxiter} {_num(qs.etol)}")
     if scene.write_data:
         out.append(f"write_data {scene.write_data}")
     return "\n".join(out) + "\n"
@@ -203,10 +247,11 @@ def scene_from_mapping(cfg: Mapping[str, Any], base: Path | str = ".") -> Scene:
 
     Keys: data_file, springs {type: {style, k, r0, rc | epsc}}, dt, steps, masses {type: m},
     clamps [{type, velocity: [vx|null, vy|null, vz|null]}], damping, dumps [{pattern, every,
-    columns}], thermo_every, thermo_file, halt_failure, write_data, dimension.
+    columns}], thermo_every, thermo_file, halt_failure, write_data, dimension, quasistatic {dload,
+    increments, ftol, maxiter, etol, policy, fire_dt, dmax}.
     """
     known = {"data_file", "springs", "dt", "steps", "masses", "clamps", "damping", "dumps",
-             "thermo_every", "thermo_file", "halt_failure", "write_data", "dimension"}
+             "thermo_every", "thermo_file", "halt_failure", "write_data", "dimension", "quasistatic"}
     unknown = set(cfg) - known
     if unknown:
         raise SceneError(f"unknown scene keys: {sorted(unknown)}")
@@ -218,6 +263,7 @@ def scene_from_mapping(cfg: Mapping[str, Any], base: Path | str = ".") -> Scene:
         clamps = tuple(Clamp(int(c["type"]), tuple(c["velocity"])) for c in cfg.get("clamps", ()))
         dumps = tuple(Dump(d["pattern"], int(d["every"]), tuple(d.get("columns", DEFAULT_DUMP_COLUMNS)))
                       for d in cfg.get("dumps", ()))
+        qs = QuasiStatic(**cfg["quasistatic"]) if cfg.get("quasistatic") else None
     except (TypeError, KeyError) as exc:
         raise SceneError(f"malformed scene entry: {exc}") from None
     data = Path(cfg["data_file"])
@@ -229,7 +275,7 @@ def scene_from_mapping(cfg: Mapping[str, Any], base: Path | str = ".") -> Scene:
                  thermo_every=int(cfg.get("thermo_every", 0)),
                  thermo_file=str(cfg.get("thermo_file", "thermo.csv")),
                  halt_failure=cfg.get("halt_failure"), write_data=cfg.get("write_data"),
-                 dimension=int(cfg.get("dimension", 2)))
+                 dimension=int(cfg.get("dimension", 2)), quasistatic=qs)
 
 
 def to_lammps_input(scene: Scene, **kwargs: Any) -> str:

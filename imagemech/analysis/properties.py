@@ -152,6 +152,7 @@ def longitudinal_wave_speed(data: LatticeData, stiffness: Mapping[int, float], a
 
 
 DEFAULT_MIN_FIT_R2 = 0.9  # the schema's default of analysis.min_fit_r2
+ENERGY = "energy/length^2"
 
 
 @dataclass(frozen=True)
@@ -163,25 +164,69 @@ class MaterialProperties:
     strain_at_peak: float | None
     toughness: float             # area under the curve up to failure (or the end)
     failure_strain: float | None  # first strain after the peak with stress < failure_fraction * peak
-    fracture_energy: float | None  # released elastic energy per crack length; None: not determined (fracture_energy_note)
+    fracture_energy: float | None  # dynamic: released elastic energy per crack length; quasistatic: work of
+                                   # fracture per crack length; None: not determined (fracture_energy_note)
     modulus_note: str | None = None          # why youngs_modulus is None
     fracture_energy_note: str | None = None  # why fracture_energy is None
     strength_note: str | None = None         # why tensile_strength is None, or what the peak search left out
+    fit_intercept: float | None = None       # stress at zero strain of the modulus fit (quasistatic: ~0)
+    failure_note: str | None = None          # why failure_strain is None
+    fracture_energy_springs: float | None = None  # sum of 1/2 K (RC - R0)^2 over broken springs per crack length
+    fracture_energy_springs_note: str | None = None
+    external_work: float | None = None       # quasistatic: work of the grips up to failure (energy)
+    stored_energy: float | None = None       # quasistatic: elastic energy at failure less that at the start
+    poissons_ratio: float | None = None      # -transverse / axial strain of the middle half (poisson_note)
+    youngs_modulus_middle: float | None = None  # stress / axial strain of the middle half at the same dump
+    poisson_note: str | None = None
+    loading: str = "dynamic"                 # dynamic or quasistatic: which definitions apply
 
-    UNITS = {"youngs_modulus": "energy/length^2", "tensile_strength": "energy/length^2",
-             "strain_at_peak": "1", "toughness": "energy/length^2", "failure_strain": "1",
-             "fracture_energy": "energy/length", "fit_r2": "1"}
+    UNITS = {"youngs_modulus": ENERGY, "tensile_strength": ENERGY,
+             "strain_at_peak": "1", "toughness": ENERGY, "failure_strain": "1",
+             "fracture_energy": "energy/length", "fit_r2": "1", "fit_intercept": ENERGY,
+             "fracture_energy_springs": "energy/length", "poissons_ratio": "1", "youngs_modulus_middle": ENERGY}
     NOTES = {"youngs_modulus": "modulus_note", "fracture_energy": "fracture_energy_note",
              "tensile_strength": "strength_note", "strain_at_peak": "strength_note",
-             "failure_strain": "strength_note"}
+             "failure_strain": "failure_note", "fit_intercept": "modulus_note",
+             "fracture_energy_springs": "fracture_energy_springs_note", "poissons_ratio": "poisson_note",
+             "youngs_modulus_middle": "poisson_note"}
 
 
-def youngs_modulus(curve: StressStrainCurve, window: tuple[float, float]) -> tuple[float, float]:
-    """Least-squares slope (with intercept) of stress vs strain for strain in ``window``; and R^2.
+# What each reported quantity is (docs/validation.md, "Quasi-static protocol"); the report and
+# properties.csv carry the text of the run's loading mode.
+DEFINITIONS = {
+    "youngs_modulus": "slope of the least-squares line (with intercept) through stress against grip strain over "
+                      "the fit window",
+    "fit_r2": "R^2 of that line",
+    "fit_intercept": "stress at zero strain of that line",
+    "tensile_strength": "largest stress (after the start-up transient)",
+    "strain_at_peak": "grip strain of the largest stress",
+    "toughness": "area under the stress-strain curve up to failure (trapezoid rule)",
+    "failure_strain": "first grip strain after the peak with stress below failure_fraction of the peak",
+    "fracture_energy": "potential energy released between the peak and failure, per crack length",
+    "fracture_energy_springs": "stored energy of the broken springs at breaking, sum of K (RC - R0)^2 / 2, per crack "
+                               "length (a lower bound on the work of fracture)",
+    "poissons_ratio": "minus transverse over axial Green-Lagrange strain of the particles in the middle half of the "
+                      "gauge (least-squares deformation gradient against the initial positions, in the elastic branch)",
+    "youngs_modulus_middle": "stress over the axial strain of the middle half of the gauge at the same dump: the "
+                             "modulus without the grips' end effect (with a notch or inclusions in the middle, with "
+                             "their compliance)",
+}
+QUASISTATIC_DEFINITIONS = DEFINITIONS | {
+    "youngs_modulus": "slope of the least-squares line (with intercept) through stress against grip strain on the "
+                      "initial linear branch: from 0 to the last increment before the first break",
+    "tensile_strength": "largest stress of the equilibrium curve",
+    "fracture_energy": "work of fracture: the grips' work up to failure less the elastic energy still stored there, "
+                       "per crack length",
+}
 
-    The intercept absorbs the constant lag of a dynamically loaded specimen (its stress trails
-    the grip strain by the wave transit time).
-    """
+
+def definitions(loading: str) -> dict[str, str]:
+    """The definition of each quantity of a run loaded ``dynamic`` or ``quasistatic``."""
+    return QUASISTATIC_DEFINITIONS if loading == "quasistatic" else DEFINITIONS
+
+
+def linear_fit(curve: StressStrainCurve, window: tuple[float, float]) -> tuple[float, float, float]:
+    """(slope, intercept, R^2) of the least-squares line through stress vs strain in ``window``."""
     lo, hi = window
     sel = (curve.strain >= lo) & (curve.strain <= hi)
     if np.count_nonzero(sel) < 3:
@@ -189,10 +234,20 @@ def youngs_modulus(curve: StressStrainCurve, window: tuple[float, float]) -> tup
     e, s = curve.strain[sel], curve.stress[sel]
     ss = np.sum((s - s.mean()) ** 2)
     if ss == 0:  # a constant stress: slope exactly 0 (polyfit would give round-off, 1e-16, of either sign)
-        return 0.0, 1.0
+        return 0.0, float(s.mean()), 1.0
     slope, icpt = np.polyfit(e, s, 1)
     resid = s - (slope * e + icpt)
-    return float(slope), float(1.0 - np.sum(resid**2) / ss)
+    return float(slope), float(icpt), float(1.0 - np.sum(resid**2) / ss)
+
+
+def youngs_modulus(curve: StressStrainCurve, window: tuple[float, float]) -> tuple[float, float]:
+    """Least-squares slope (with intercept) of stress vs strain for strain in ``window``; and R^2.
+
+    The intercept absorbs the constant lag of a dynamically loaded specimen (its stress trails
+    the grip strain by the wave transit time); a quasi-static curve has none (intercept ~0).
+    """
+    slope, _, r2 = linear_fit(curve, window)
+    return slope, r2
 
 
 def modulus_rejection(slope: float, r2: float, window: tuple[float, float], min_r2: float) -> str | None:
@@ -216,16 +271,17 @@ def _check_min_r2(min_r2: float) -> None:
 
 
 def _fit_modulus(curve: StressStrainCurve, window: tuple[float, float],
-                 min_r2: float) -> tuple[float | None, float | None, str | None]:
-    """(E or None, R^2 or None, why E is None): a window with too few points is not determined."""
+                 min_r2: float) -> tuple[float | None, float | None, float | None, str | None]:
+    """(E or None, R^2 or None, intercept or None, why E is None): a window with too few points is
+    not determined."""
     _check_min_r2(min_r2)  # a bad setting is an error even where no fit is made
     n = int(np.count_nonzero((curve.strain >= window[0]) & (curve.strain <= window[1])))
     if n < 3:
-        return None, None, (f"not determined: {n} thermo row{'s' * (n != 1)} with strain in "
-                            f"{window[0]:.4g}..{window[1]:.4g}, a linear fit needs 3")
-    slope, r2 = youngs_modulus(curve, window)
+        return None, None, None, (f"not determined: {n} thermo row{'s' * (n != 1)} with strain in "
+                                  f"{window[0]:.4g}..{window[1]:.4g}, a linear fit needs 3")
+    slope, icpt, r2 = linear_fit(curve, window)
     why = modulus_rejection(slope, r2, window, min_r2)
-    return (None if why else slope), r2, why
+    return (None if why else slope), r2, icpt, why
 
 
 def _peak(curve: StressStrainCurve, startup_steps: int) -> tuple[int | None, str | None]:
@@ -253,10 +309,85 @@ def _peak(curve: StressStrainCurve, startup_steps: int) -> tuple[int | None, str
     return ipk, None
 
 
+def grip_work_density(curve: StressStrainCurve, breaks: np.ndarray | None = None) -> np.ndarray:
+    """Cumulative work of the grips per gauge area (W L0) at each row of a quasi-static curve.
+
+    Between two rows without breaks the equilibrium path is elastic and the trapezoid rule gives
+    its work. In an increment where springs broke, the grips first moved with every spring of the
+    earlier state intact, so the stress rose along that state's secant, sigma_k / eps_k (a lattice
+    of linear springs, damaged or not, is stress-free at zero strain), and fell by the breaks at
+    the new, fixed, grip position: that increment's work is sigma_k (eps_k+1^2 - eps_k^2) / (2 eps_k),
+    not the chord's (the trapezoid would leave out the triangle the breaks cut off). ``breaks``
+    (springs broken in the increment ending at each row) None: the trapezoid throughout.
+    """
+    e, s = curve.strain, curve.stress
+    de = np.diff(e)
+    w = 0.5 * (s[1:] + s[:-1]) * de
+    if breaks is not None:
+        b = np.asarray(breaks)[1:] > 0
+        secant = b & (e[:-1] > 0)
+        ek = np.where(secant, e[:-1], 1.0)
+        w = np.where(secant, s[:-1] * (e[1:] ** 2 - e[:-1] ** 2) / (2.0 * ek), w)
+    return np.concatenate([[0.0], np.cumsum(w)])
+
+
+def _breaks_per_row(thermo: pd.DataFrame, steps: np.ndarray) -> np.ndarray:
+    """Springs broken between the row before and each of ``steps`` (the change of ``broken``, so
+    any thermo cadence)."""
+    broken = thermo.set_index("step")["broken"].reindex(steps).to_numpy()
+    return np.concatenate([[0], np.diff(broken)])
+
+
+def _work_of_fracture(curve: StressStrainCurve, thermo: pd.DataFrame, ifail: int,
+                      crack_length: float) -> tuple[float | None, float | None, float | None, str | None]:
+    """(G, external work, stored energy, note) of a quasi-static run: the work of the grips up to
+    failure less the elastic energy still stored there (relative to the start), per crack length."""
+    area = curve.width * curve.length0
+    work = float(grip_work_density(curve, _breaks_per_row(thermo, curve.step))[ifail]) * area
+    pe = thermo.set_index("step")["pe"]
+    stored = float(pe.loc[curve.step[ifail]] - pe.loc[curve.step[0]])
+    released = work - stored
+    if released > 0:
+        return released / crack_length, work, stored, None
+    return None, work, stored, (f"not determined: the grips' work up to failure, {work:.4g}, does not exceed the "
+                                f"energy stored there, {stored:.4g}")
+
+
+def _released_energy(curve: StressStrainCurve, thermo: pd.DataFrame, ipk: int, ifail: int,
+                     crack_length: float) -> tuple[float | None, str | None]:
+    """(G, why not) of a dynamic run: the potential energy released between peak and failure per
+    crack length."""
+    pe = thermo.set_index("step")["pe"]
+    released = float(pe.loc[curve.step[ipk]] - pe.loc[curve.step[ifail]])
+    if released > 0:
+        return released / crack_length, None
+    return None, (f"not determined: the potential energy rose by {-released:.3g} from the peak (step "
+                  f"{int(curve.step[ipk])}) to failure (step {int(curve.step[ifail])}); the grips' work "
+                  "outweighs what the crack released")
+
+
+def _failure(curve: StressStrainCurve, ipk: int | None, failure_fraction: float,
+             quasistatic: bool) -> tuple[int, str | None]:
+    """Row of failure (the first after the peak below ``failure_fraction`` of it) and why it is not
+    determined. A dynamic run that never gets there fails at its last row, as it always has; a
+    quasi-static one reports that it did not fail."""
+    last = curve.stress.size - 1
+    if ipk is None:
+        return last, "not determined: no peak stress after the start-up transient"
+    after = np.flatnonzero(curve.stress[ipk:] < failure_fraction * curve.stress[ipk])
+    if after.size:
+        return ipk + int(after[0]), None
+    if not quasistatic:
+        return last, None
+    return last, (f"not determined: the stress did not fall below {failure_fraction:g} of its peak by the end of the "
+                  f"run (grip strain {curve.strain[-1]:.4g}); a larger final_strain reaches failure")
+
+
 def material_properties(curve: StressStrainCurve, *, fit_window: tuple[float, float],
                         failure_fraction: float = 0.1, thermo: pd.DataFrame | None = None,
                         crack_length: float | None = None,
-                        min_fit_r2: float = DEFAULT_MIN_FIT_R2, startup_steps: int = 0) -> MaterialProperties:
+                        min_fit_r2: float = DEFAULT_MIN_FIT_R2, startup_steps: int = 0,
+                        quasistatic: bool = False, spring_energy: float | None = None) -> MaterialProperties:
     """E, strength, strain at peak, toughness and (with ``thermo`` and ``crack_length``) G.
 
     E is None, with ``modulus_note`` saying why, unless the fit has at least 3 points, a positive
@@ -264,53 +395,164 @@ def material_properties(curve: StressStrainCurve, *, fit_window: tuple[float, fl
     peak, failure) is searched after the first ``startup_steps`` steps (:func:`_peak`; 0: the whole
     curve).
 
-    Fracture energy: (PE at the peak-stress step - PE at failure) / crack_length, the elastic
-    energy the crack released per unit crack length (kinetic energy radiated is not subtracted:
-    with damping it is dissipated; without, it is part of the release). It is None without a
-    crack, and when the PE did not fall (the grips did more work than the crack released: no
-    fracture energy can be read from such a run).
+    Fracture energy, dynamic loading: (PE at the peak-stress step - PE at failure) / crack_length,
+    the elastic energy the crack released per unit crack length (kinetic energy radiated is not
+    subtracted: with damping it is dissipated; without, it is part of the release). It is None
+    without a crack, and when the PE did not fall (the grips did more work than the crack
+    released: no fracture energy can be read from such a run).
+
+    ``quasistatic``: the curve is a sequence of equilibria, one row per load increment. The
+    fracture energy is then the work of fracture, (W - U) / crack_length, with W the grips' work
+    up to failure (:func:`grip_work_density` times the gauge area) and U the elastic energy
+    stored at failure; a run that does not fail has no failure strain and no fracture energy.
+    ``spring_energy`` (the sum of 1/2 K (RC - R0)^2 over the broken springs) gives the second
+    estimate, ``fracture_energy_springs``, in either mode.
     """
-    E, r2, modulus_note = _fit_modulus(curve, fit_window, min_fit_r2)
+    E, r2, icpt, modulus_note = _fit_modulus(curve, fit_window, min_fit_r2)
     ipk, strength_note = _peak(curve, startup_steps)
-    ifail = curve.stress.size - 1
-    if ipk is not None:
-        after = np.flatnonzero(curve.stress[ipk:] < failure_fraction * curve.stress[ipk])
-        ifail = ipk + int(after[0]) if after.size else ifail
+    ifail, failure_note = _failure(curve, ipk, failure_fraction, quasistatic)
     e, s = curve.strain[: ifail + 1], curve.stress[: ifail + 1]
     toughness = float(np.sum(0.5 * (s[1:] + s[:-1]) * np.diff(e)))
     G: float | None = None
     G_note: str | None = "not determined: no crack (crack length 0, or no energies given)"
+    work = stored = None
+    have_crack = thermo is not None and crack_length is not None
     if thermo is not None and crack_length is not None:
         if crack_length <= 0:
             raise ValueError(f"crack_length must be > 0, got {crack_length}")
         if ipk is None:
             G_note = "not determined: no peak stress after the start-up transient"
+        elif quasistatic:
+            G, work, stored, G_note = ((None, None, None, "not determined: the specimen did not fail within the run")
+                                       if failure_note else _work_of_fracture(curve, thermo, ifail, crack_length))
         else:
-            pe = thermo.set_index("step")["pe"]
-            released = float(pe.loc[curve.step[ipk]] - pe.loc[curve.step[ifail]])
-            if released > 0:
-                G, G_note = released / crack_length, None
-            else:
-                G_note = (f"not determined: the potential energy rose by {-released:.3g} from the peak (step "
-                          f"{int(curve.step[ipk])}) to failure (step {int(curve.step[ifail])}); the grips' work "
-                          "outweighs what the crack released")
-    peak = (None, None, None) if ipk is None else (float(curve.stress[ipk]), float(curve.strain[ipk]),
-                                                   float(curve.strain[ifail]))
+            G, G_note = _released_energy(curve, thermo, ipk, ifail, crack_length)
+    Gs, Gs_note = _spring_estimate(spring_energy, crack_length if have_crack else None)
+    if ipk is None:
+        peak = (None, None, None)
+    else:
+        peak = (float(curve.stress[ipk]), float(curve.strain[ipk]),
+                None if failure_note else float(curve.strain[ifail]))
     return MaterialProperties(E, fit_window, r2, peak[0], peak[1], toughness, peak[2], G,
-                              modulus_note, G_note, strength_note)
+                              modulus_note, G_note, strength_note, fit_intercept=icpt,
+                              failure_note=failure_note, fracture_energy_springs=Gs,
+                              fracture_energy_springs_note=Gs_note, external_work=work, stored_energy=stored,
+                              poisson_note="not determined: no dump of the elastic branch to measure it on",
+                              loading="quasistatic" if quasistatic else "dynamic")
+
+
+def _spring_estimate(spring_energy: float | None, crack_length: float | None) -> tuple[float | None, str | None]:
+    """(G from the broken springs' energy, why not): :func:`broken_spring_energy` per crack length."""
+    if crack_length is None or crack_length <= 0:
+        return None, "not determined: no crack (crack length 0)"
+    if spring_energy is None:
+        return None, "not determined: the broken springs' energy was not given"
+    return spring_energy / crack_length, None
+
+
+def broken_spring_energy(data: LatticeData, springs: Mapping[int, object], broken: np.ndarray) -> float:
+    """Sum of 1/2 K (RC - R0)^2 over the ``broken`` springs of ``data``: the energy each held at the
+    moment it broke. ``springs`` maps bond type to an :class:`imagemech.scene.Spring`."""
+    mask = np.asarray(broken, dtype=bool)
+    if mask.shape != (data.nbonds,):
+        raise ValueError(f"broken mask has shape {mask.shape}, expected ({data.nbonds},)")
+    length0 = data.bond_lengths()
+    total = 0.0
+    for t in np.unique(data.bond_types[mask]):
+        sel = mask & (data.bond_types == t)
+        sp = springs[int(t)]
+        rc = np.array([sp.cutoff(r) for r in length0[sel]])  # type: ignore[attr-defined]
+        r0 = np.array([sp.rest_length(r) for r in length0[sel]])  # type: ignore[attr-defined]
+        total += float(np.sum(0.5 * sp.k * (rc - r0) ** 2))  # type: ignore[attr-defined]
+    return total
+
+
+@dataclass(frozen=True)
+class PoissonMeasurement:
+    poissons_ratio: float     # -E_tt / E_aa of the Green-Lagrange strain
+    axial_strain: float       # engineering (small-strain) axial strain of the middle half
+    green_axial: float        # E_aa and E_tt, E = (F^T F - I) / 2
+    green_transverse: float
+    particles: int            # particles the gradient was fitted over
+
+
+def middle_strain(data: LatticeData, x: np.ndarray, lower: int, upper: int, axis: str = "x",
+                  middle: float = 0.5) -> PoissonMeasurement:
+    """Strain of the particles in the middle ``middle`` of the gauge, and Poisson's ratio.
+
+    The particles (no clamp particle) whose initial axial coordinate lies within ``middle`` L0 / 2
+    of the gauge's centre (L0 between the clamps' inner faces), far from the grips' end effects;
+    their deformation gradient F = I + G, G the least-squares affine fit u = G X + c of the
+    displacements u = x - X: for an affine deformation exact, for a heterogeneous specimen the
+    mean gradient of that region. Poisson's ratio is -E_tt / E_aa of the Green-Lagrange strain
+    E = (F^T F - I) / 2 (the strain of docs/validation.md's fields): unchanged by a rotation of
+    the region, equal to the small-strain ratio to first order, and for a triangular lattice in
+    uniaxial stress exactly 1/3 at any stretch (its diagonal springs stay unstretched), where
+    the engineering ratio grows as 1/3 + 2 eps / 9. ``axial_strain`` is the engineering one,
+    G_aa, the grip strain's measure. ``x`` holds the deformed positions in the order of ``data``.
+    """
+    a, b = "xyz".index(axis), 1 - "xyz".index(axis)
+    if not 0 < middle <= 1:
+        raise ValueError(f"middle must be in (0, 1], got {middle}")
+    x0 = data.x[:, :2]
+    lo_face, hi_face = x0[data.types == lower, a], x0[data.types == upper, a]
+    if lo_face.size == 0 or hi_face.size == 0:
+        raise ValueError(f"{data.source}: clamp types {lower} and {upper} need particles")
+    if lo_face.mean() > hi_face.mean():  # the types may be given in either order
+        lo_face, hi_face = hi_face, lo_face
+    inner = (lo_face.max(), hi_face.min())
+    centre, half = 0.5 * (inner[0] + inner[1]), 0.5 * middle * abs(inner[1] - inner[0])
+    sel = (np.abs(x0[:, a] - centre) <= half) & ~np.isin(data.types, [lower, upper])
+    n = int(np.count_nonzero(sel))
+    if n < 3 or np.ptp(x0[sel, b]) == 0 or np.ptp(x0[sel, a]) == 0:
+        raise ValueError(f"{data.source}: {n} particles in the middle {middle:g} of the gauge span no area")
+    design = np.column_stack([x0[sel], np.ones(n)])
+    coef, *_ = np.linalg.lstsq(design, x[sel, :2] - x0[sel], rcond=None)
+    grad = coef[:2].T  # grad[i, j] = d u_i / d X_j
+    f = np.eye(2) + grad
+    green = 0.5 * (f.T @ f - np.eye(2))
+    if green[a, a] <= 0:
+        raise ValueError(f"{data.source}: the middle of the gauge is not stretched (axial strain {grad[a, a]:.3g})")
+    return PoissonMeasurement(float(-green[b, b] / green[a, a]), float(grad[a, a]), float(green[a, a]),
+                              float(green[b, b]), n)
+
+
+def modulus_bounds(k_mean: float, k_min: float) -> tuple[float, float]:
+    """(upper, lower) reference moduli of a triangular lattice of springs: the affine (Voigt-like)
+    2 K_mean / sqrt(3), every spring strained as in a homogeneous lattice, and the softest phase's
+    2 K_min / sqrt(3)."""
+    return 2.0 * k_mean / np.sqrt(3.0), 2.0 * k_min / np.sqrt(3.0)
+
+
+def bounds_check(modulus: float | None, upper: float, lower: float, note: str | None = None) -> dict:
+    """The check that a composite's modulus lies between :func:`modulus_bounds`; a modulus not
+    determined fails it, with the reason."""
+    check: dict = {"name": "modulus_bounds", "value": modulus, "tolerance": f"{lower:.4g}..{upper:.4g}",
+                   "passed": bool(modulus is not None and lower <= modulus <= upper)}
+    if modulus is None:
+        check["note"] = f"Young's modulus {note or 'not determined'}"
+    elif not check["passed"]:
+        side = ("above the affine bound 2 K_mean / sqrt 3" if modulus > upper
+                else "below the softest phase's 2 K_min / sqrt 3")
+        check["note"] = f"the modulus {modulus:.4g} is {side}"
+    return check
 
 
 def properties_table(props: MaterialProperties, provenance: dict[str, str]) -> pd.DataFrame:
-    """One row per property: quantity, value, unit, note, then one column per provenance key.
+    """One row per property: quantity, value, unit, note, definition, then one column per
+    provenance key.
 
     A quantity not determined has an empty value and its reason in ``note`` (empty otherwise).
     """
     fields = asdict(props)
+    text = definitions(props.loading)
     rows = []
     for name in (k for k in fields if k in MaterialProperties.UNITS):
         note = fields.get(MaterialProperties.NOTES.get(name, ""))
+        if fields[name] is not None and note and note.startswith("not determined"):
+            note = ""  # the reason of another quantity sharing the note (the intercept of a rejected fit)
         rows.append({"quantity": name, "value": fields[name], "unit": MaterialProperties.UNITS[name],
-                     "note": note or ""})
+                     "note": note or "", "definition": text[name]})
     df = pd.DataFrame(rows)
     for k, v in provenance.items():
         df[k] = v

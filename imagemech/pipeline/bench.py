@@ -42,9 +42,13 @@ def parse_variant(variant: str) -> tuple[str, str | int]:
     raise ValueError(f"unknown benchmark variant {variant!r} (culsm-cpu, culsm-cuda, lammps-N)")
 
 
-def timing_scene(scene, steps: int | None):
-    return dataclasses.replace(scene, dumps=(), write_data=None, halt_failure=None,
-                               steps=int(steps) if steps else scene.steps)
+def timing_scene(scene, steps: int | None, dynamic_steps: int | None = None):
+    """The scene without outputs, as ``steps`` time steps (None: its own, or for a quasi-static
+    scene ``dynamic_steps``): a quasi-static scene is timed as the dynamic time loop of its clamps'
+    velocities and dt, the paper's Fig. 7 measure."""
+    own = scene.steps if scene.quasistatic is None else (dynamic_steps or scene.steps)
+    return dataclasses.replace(scene, dumps=(), write_data=None, halt_failure=None, quasistatic=None,
+                               steps=int(steps) if steps else int(own))
 
 
 def cores_needed(variant: str, culsm_threads: int) -> int:
@@ -62,7 +66,7 @@ def bench_step(scene_json: str, variant: str, result: str, binary: str | None = 
     from imagemech.lammps import run_lammps_scene
 
     analysis = load_analysis(scene_json)
-    scene = timing_scene(load_scene(scene_json), steps)
+    scene = timing_scene(load_scene(scene_json), steps, analysis.get("dynamic_steps"))
     engine, arg = parse_variant(variant)
     Path(result).parent.mkdir(parents=True, exist_ok=True)
     need = cores_needed(variant, culsm_threads)

@@ -184,18 +184,40 @@ def expand_sweep(sweep: Mapping[str, Any]) -> tuple[dict[str, dict[str, Any]], l
 
 # --- semantic checks ---------------------------------------------------------------------------
 
+def is_quasistatic(scene: Mapping[str, Any]) -> bool:
+    """Whether a (validated) scene is loaded by quasi-static increments."""
+    return scene["kind"] == "lattice" and scene["loading"].get("mode", "dynamic") == "quasistatic"
+
+
 def steps_of(scene: Mapping[str, Any]) -> int:
-    """Number of time steps of a scene (oscillator: duration / dt)."""
+    """Number of time steps of a scene (oscillator: duration / dt), or of load increments of a
+    quasi-static one: ceil(final_strain / strain_step), so the last increment reaches it."""
     if scene["kind"] == "oscillator":
         osc = scene["oscillator"]
         return max(1, int(round(osc["duration"] / osc["dt"])))
     load = scene["loading"]
     if load["steps"] is not None:
         return int(load["steps"])
-    return max(1, int(round(load["final_strain"] / (load["strain_rate"] * scene["dt"]))))
+    if is_quasistatic(scene):
+        # round first: 0.08 / 2.5e-4 is 320.00000000000006 in floating point, 320 increments
+        return max(1, math.ceil(round(load["final_strain"] / load["strain_step"], 9)))
+    return dynamic_steps(scene)
+
+
+def dynamic_steps(scene: Mapping[str, Any]) -> int:
+    """Time steps of a lattice scene loaded dynamically at its strain rate and dt (the time loop a
+    benchmark of a quasi-static scene runs)."""
+    load = scene["loading"]
+    if load["steps"] is not None and not is_quasistatic(scene):
+        return int(load["steps"])
+    final = load["final_strain"] if load["steps"] is None else int(load["steps"]) * load["strain_step"]
+    return max(1, int(round(final / (load["strain_rate"] * scene["dt"]))))
 
 
 def strain_per_step(scene: Mapping[str, Any]) -> float:
+    """Grip strain per time step (dynamic: strain_rate x dt) or per load increment (strain_step)."""
+    if is_quasistatic(scene):
+        return float(scene["loading"]["strain_step"])
     return float(scene["loading"]["strain_rate"]) * float(scene["dt"])
 
 
@@ -223,10 +245,29 @@ def _check_lattice(name: str, s: Mapping[str, Any], images: Mapping[str, Any]) -
     window = s["analysis"]["fit_window"]
     if window is not None and not window[0] < window[1]:
         raise ConfigError(f"{at}.analysis.fit_window: needs lo < hi, got {window}")
+    _check_loading(at, s)
     if s["checks"]["oscillator_error"] is not None:
         raise ConfigError(f"{at}.checks.oscillator_error: only an oscillator scene has it")
     if s["checks"]["energy_rel_diff"] is not None and not s["outputs"]["lammps_twin"]:
         raise ConfigError(f"{at}.checks.energy_rel_diff: needs outputs.lammps_twin: true")
+
+
+def _check_loading(at: str, s: Mapping[str, Any]) -> None:
+    """Keys that only one loading mode reads, and quasi-static settings that cannot give a result."""
+    load, analysis = s["loading"], s["analysis"]
+    if not is_quasistatic(s):
+        for key, where in (("ftol", "loading"), ("poisson_strain", "analysis")):
+            if s[where].get(key) is not None:
+                raise ConfigError(f"{at}.{where}.{key}: only quasi-static loading has it (loading.mode: quasistatic)")
+        return
+    final = load["steps"] * load["strain_step"] if load["steps"] is not None else load["final_strain"]
+    if analysis["poisson_strain"] is not None and analysis["poisson_strain"] > final * (1 + 1e-9):
+        raise ConfigError(f"{at}.analysis.poisson_strain: {analysis['poisson_strain']:g} is beyond the run's last "
+                          f"grip strain {final:g}")
+    if load["halt_failure"] is not None and load["halt_failure"] >= analysis["failure_fraction"]:
+        raise ConfigError(f"{at}.loading.halt_failure: {load['halt_failure']:g} stops the run before the stress "
+                          f"falls below analysis.failure_fraction {analysis['failure_fraction']:g} of the peak, so no "
+                          "failure strain could be read; choose halt_failure < failure_fraction")
 
 
 def _check_oscillator(name: str, s: Mapping[str, Any]) -> None:

@@ -20,7 +20,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from imagemech.analysis.properties import MaterialProperties
+from imagemech.analysis.properties import MaterialProperties, definitions
 from imagemech.pipeline.config import strain_label
 from imagemech.pipeline.layout import Layout
 
@@ -78,33 +78,56 @@ def _note(p: Mapping[str, Any], key: str) -> str:
     return p.get(key) or "not determined (no reason recorded)"
 
 
+PROPERTY_ROWS = ("youngs_modulus", "fit_r2", "fit_intercept", "poissons_ratio", "youngs_modulus_middle",
+                 "tensile_strength", "strain_at_peak", "toughness", "failure_strain", "fracture_energy",
+                 "fracture_energy_springs")
+
+
 def properties_html(props: Mapping[str, Any], run: Mapping[str, Any]) -> str:
-    """The scene's properties; a quantity not determined reads "not determined" with its reason."""
+    """The scene's properties, each with its definition; a quantity not determined reads "not
+    determined" with its reason."""
     p = props["properties"]
+    text = definitions(props.get("loading") or p.get("loading") or "dynamic")
     shown: set[str] = set()
 
-    def row(quantity: str, value: Any, note_key: str | None = None) -> dict[str, Any]:
+    def row(quantity: str, value: Any, note_key: str | None = None, definition: str = "") -> dict[str, Any]:
         # None, or NaN in a properties.json of an older run: not determined
         missing = note_key is not None and (value is None or not np.isfinite(value))
         if missing:
             return {"quantity": quantity, "value": NOT_DETERMINED,
-                    "note": _note(p, note_key).removeprefix(NOT_DETERMINED + ": ")}
-        # a value with a caveat (the peak search left out the start-up reaction): said once
+                    "note": _note(p, note_key).removeprefix(NOT_DETERMINED + ": "), "definition": definition}
+        # a value with a caveat (the peak search left out the start-up reaction): said once; the
+        # reason another quantity sharing the note was not determined is not this one's
         note = (p.get(note_key) or "") if note_key else ""
-        if note in shown:
+        if note in shown or note.startswith(NOT_DETERMINED):
             note = ""
         shown.add(note)
-        return {"quantity": quantity, "value": value, "note": note}
+        return {"quantity": quantity, "value": value, "note": note, "definition": definition}
 
-    rows = [row(k.replace("_", " "), p[k], MaterialProperties.NOTES.get(k)) for k in
-            ("youngs_modulus", "fit_r2", "tensile_strength", "strain_at_peak", "toughness", "failure_strain",
-             "fracture_energy")]
+    rows = [row(k.replace("_", " "), p[k], MaterialProperties.NOTES.get(k), text.get(k, ""))
+            for k in PROPERTY_ROWS if k in p]  # a properties.json from before a quantity existed lacks it
     ratio = row("modulus / (2 K11 / sqrt 3)", props["modulus_ratio"])
     if props["modulus_ratio"] is None and props["modulus_reference"] is not None:
         ratio.update(value=NOT_DETERMINED, note="the modulus is not determined")
-    rows += [ratio, row("springs broken at the end", props["broken_final"]), row("steps run", props["steps_run"]),
-             row(f"CuLSM wall time ({run['backend']}), s", run["wall_s"])]
-    return table(rows, ["quantity", "value", "note"] if any(r["note"] for r in rows) else ["quantity", "value"])
+    rows.append(ratio)
+    bounds = props.get("modulus_bounds")
+    if bounds:
+        rows += [row("affine upper bound 2 K_mean / sqrt 3", bounds["upper"],
+                     definition="modulus if every spring were strained as in a homogeneous lattice (K_mean: mean "
+                                "spring constant of the gauge)"),
+                 row("softest phase 2 K_min / sqrt 3", bounds["lower"],
+                     definition="modulus of a lattice of the softest springs only (a floor for a specimen without "
+                                "large voids)")]
+    rows += [row("springs broken at the end", props["broken_final"]),
+             row("increments run" if props.get("loading") == "quasistatic" else "steps run", props["steps_run"])]
+    relax = props.get("relaxation")
+    if relax:
+        rows += [row("FIRE iterations", str(relax["fire_iterations"])),  # a string: not shown as 7.4e+05
+                 row("increments not relaxed to FTOL", relax["unconverged_increments"],
+                     definition="relaxations stopped by MAXITER instead (0: every row is an equilibrium)")]
+    rows.append(row(f"CuLSM wall time ({run['backend']}), s", run["wall_s"]))
+    cols = ["quantity", "value"] + (["note"] if any(r["note"] for r in rows) else []) + ["definition"]
+    return table(rows, cols)
 
 
 def lattice_section(name: str, info: Mapping[str, Any], lay: Layout, summary: dict[str, Any]) -> str:
@@ -117,8 +140,10 @@ def lattice_section(name: str, info: Mapping[str, Any], lay: Layout, summary: di
                          "halted": props["halted"], "properties": props["properties"],
                          "modulus_ratio": props["modulus_ratio"], "modulus_reference": props["modulus_reference"],
                          "crack": props["crack"], "seeds": analysis.get("seeds", {}), "checks": []}
-    if props["check"]:
-        s["checks"].append(props["check"])
+    s["checks"] += props.get("checks", [props["check"]] if props["check"] else [])
+    s["loading"] = props.get("loading", "dynamic")
+    if props.get("relaxation"):
+        s["relaxation"] = props["relaxation"]
     if info["segmented"]:
         out.append("<h3>Input image and segmentation</h3>")
         out.append(img(lay.segment("segmentation.png", name), "input image and its phase labels", wide=True))
@@ -126,18 +151,28 @@ def lattice_section(name: str, info: Mapping[str, Any], lay: Layout, summary: di
     out.append(img(lay.model("model.png", name), f"{props['natoms']} particles, {props['nbonds']} springs; "
                    "clamps in red"))
     out.append("<h3>Stress-strain curve and properties</h3>")
+    loading = ("quasi-static: one equilibrium per load increment" if props.get("loading") == "quasistatic"
+               else "dynamic loading")
     out.append(img(lay.stage("properties", "stress_strain.png", name),
-                   f"clamp-reaction stress against grip strain; modulus fit over {fmt(props['fit_window'][0])}.."
-                   f"{fmt(props['fit_window'][1])}"))
+                   f"clamp-reaction stress against grip strain ({loading}); modulus fit over "
+                   f"{fmt(props['fit_window'][0])}..{fmt(props['fit_window'][1])}"))
     out.append(img(lay.stage("properties", "crack.png", name),
                    f"crack pattern at grip strain {fmt(props['crack']['strain'])} (cf. paper Fig. 5)"))
     out.append(properties_html(props, run))
-    if props["properties"]["youngs_modulus"] is None:
+    if props["properties"]["youngs_modulus"] is None and props.get("loading") != "quasistatic":
         out.append('<p class="note">Young\'s modulus ' + html.escape(_note(props["properties"], "modulus_note"))
                    + ". A poor or negative fit usually means the clamp reaction is dominated by stress waves (a "
                    "specimen pulled fast: the grips' start-up reaction is about rho c v, and springs break within "
-                   "a wave transit time); a slower rate, a larger specimen or light damping gives a quasi-static "
+                   "a wave transit time); quasi-static loading (loading.mode: quasistatic) gives an equilibrium "
                    "curve.</p>")
+    elif props["properties"]["youngs_modulus"] is None:
+        out.append('<p class="note">Young\'s modulus ' + html.escape(_note(props["properties"], "modulus_note"))
+                   + ". A smaller loading.strain_step puts more increments on the elastic branch.</p>")
+    relax = props.get("relaxation")
+    if relax and relax["unconverged_increments"]:
+        out.append(f'<p class="note">{relax["unconverged_increments"]} of {relax["increments"]} increments stopped '
+                   "at loading.maxiter before FTOL: those rows are not equilibria (largest residual force "
+                   f"{relax['largest_residual_force']:.3g}); a larger maxiter or ftol.</p>")
     if info["twin"]:
         cmp_doc = _json(lay.stage("compare", "compare.json", name))
         lrun = _json(lay.run("lammps", "run.json", name))

@@ -121,9 +121,24 @@ def culsm_step(scene_json: str, binary: str, thermo: str, final: str, dumps: str
         "steps_run": last, "halted": last < scene.steps, "binary": str(Path(binary).resolve()),
         "gpu": gpu_name() if used.startswith("cuda") else None, "machine": platform.node(),
         "warnings": [ln for ln in res.stderr.splitlines() if "warning" in ln.lower()],
+        "loading": loading_of(scene), **relaxation_of(th),
     }
     _write_json(run, doc)
-    log.info("culsm %s: %d of %d steps in %.2f s", used, last, scene.steps, res.wall_s)
+    log.info("culsm %s: %d of %d %s in %.2f s", used, last, scene.steps,
+             "increments" if scene.quasistatic else "steps", res.wall_s)
+
+
+def loading_of(scene) -> str:
+    """``quasistatic`` for a scene run by load increments, else ``dynamic``."""
+    return "dynamic" if scene.quasistatic is None else "quasistatic"
+
+
+def relaxation_of(thermo) -> dict[str, Any]:
+    """FIRE iterations and increments not relaxed to FTOL of a quasi-static run's thermo ({} else)."""
+    if thermo is None or "converged" not in thermo:
+        return {}
+    rows = thermo.iloc[1:]
+    return {"fire_iterations": int(rows["iterations"].sum()), "unconverged_increments": int((rows["converged"] == 0).sum())}
 
 
 def lammps_step(scene_json: str, thermo: str, final: str, dumps: str, run: str, ranks: int,

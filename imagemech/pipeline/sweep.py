@@ -9,7 +9,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-PROPERTIES = ("youngs_modulus", "tensile_strength", "toughness", "failure_strain", "strain_at_peak")
+PROPERTIES = ("youngs_modulus", "tensile_strength", "toughness", "failure_strain", "strain_at_peak",
+              "poissons_ratio", "fracture_energy")
 
 
 def sweep_table(points: Mapping[str, Mapping[str, Any]], results: Sequence[str]) -> pd.DataFrame:
@@ -18,7 +19,7 @@ def sweep_table(points: Mapping[str, Mapping[str, Any]], results: Sequence[str])
         scene = Path(path).parent.parent.name  # RESULTS/scenes/<scene>/properties/properties.json
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
         row: dict[str, Any] = {"scene": scene, **points[scene]}
-        row.update({k: doc["properties"][k] for k in PROPERTIES})
+        row.update({k: doc["properties"].get(k) for k in PROPERTIES})  # older runs lack the newer ones
         # a modulus not determined is an empty cell (None), its reason in modulus_note
         row.update({"modulus_ratio": doc["modulus_ratio"], "modulus_note": doc["properties"].get("modulus_note"),
                     "natoms": doc["natoms"], "broken_final": doc["broken_final"], "halted": doc["halted"],

@@ -232,3 +232,187 @@ def test_gauge_length_is_between_the_inner_faces_of_thick_clamps():
     assert clamp_separation(d, 3, 4) < x[t == 4].mean() - x[t == 3].mean()
     # Across y loading the width is the particle extent along x plus one in-row spacing.
     assert lattice_cross_section(d, axis="y") == pytest.approx(np.ptp(x) + 1.0)
+
+
+# --- quasi-static curves ----------------------------------------------------------------------------
+#
+# A quasi-static run has one row per load increment, each an equilibrium: no start-up transient,
+# and in an increment where springs break the load first rises along the earlier state's secant
+# (the grips move with every spring intact), then drops at the new, fixed, grip position.
+
+W_QS, L0_QS, CRACK_QS = 5.0, 10.0, 2.5
+
+
+def _quasistatic() -> tuple[StressStrainCurve, pd.DataFrame]:
+    """Increments of 1e-3 in grip strain. Secant 2 up to 0.004; at 0.005 springs break and the
+    secant falls to 1; at 0.007 the rest breaks. PE = sigma eps W L0 / 2 (linear springs)."""
+    e = np.arange(8) * 1e-3
+    secant = np.array([2.0, 2.0, 2.0, 2.0, 2.0, 1.0, 1.0, 0.0])
+    s = secant * e
+    breaks = np.array([0, 0, 0, 0, 0, 3, 0, 5])
+    th = pd.DataFrame({"step": np.arange(8), "pe": 0.5 * s * e * W_QS * L0_QS, "broken": np.cumsum(breaks),
+                       "breaks": breaks})
+    return StressStrainCurve(np.arange(8), e, s, L0_QS, W_QS, "x"), th
+
+
+def test_quasistatic_properties_are_exact_on_a_known_curve():
+    c, th = _quasistatic()
+    p = material_properties(c, fit_window=(0.0, 0.004), thermo=th, crack_length=CRACK_QS, quasistatic=True,
+                            spring_energy=1e-3)
+    assert p.loading == "quasistatic"
+    assert p.youngs_modulus == pytest.approx(2.0, rel=1e-12) and p.fit_r2 == pytest.approx(1.0, abs=1e-12)
+    assert p.fit_intercept == pytest.approx(0.0, abs=1e-15)  # no start-up lag to absorb
+    assert p.tensile_strength == pytest.approx(0.008) and p.strain_at_peak == pytest.approx(0.004)
+    assert p.failure_strain == pytest.approx(0.007) and p.failure_note is None  # first row below 10% of the peak
+    # the area under the recorded curve: e^2 to 0.004, then three chords
+    assert p.toughness == pytest.approx(1.6e-5 + 6.5e-6 + 5.5e-6 + 3e-6, rel=1e-12)
+    # the grips' work: the breaking increments along the secant of the state before them,
+    # 2 (0.005^2 - 0.004^2) / 2 and 1 (0.007^2 - 0.006^2) / 2, per unit gauge area
+    work = (1.6e-5 + 9e-6 + 5.5e-6 + 6.5e-6) * W_QS * L0_QS
+    assert p.external_work == pytest.approx(work, rel=1e-12) and p.stored_energy == pytest.approx(0.0, abs=1e-18)
+    assert p.fracture_energy == pytest.approx(work / CRACK_QS, rel=1e-12) and p.fracture_energy_note is None
+    # which is what the breaks released: the energy drop at each breaking increment, at fixed grips
+    drops = 0.5 * (2.0 - 1.0) * 0.005**2 * W_QS * L0_QS + 0.5 * (1.0 - 0.0) * 0.007**2 * W_QS * L0_QS
+    assert p.fracture_energy * CRACK_QS == pytest.approx(drops, rel=1e-12)
+    assert p.fracture_energy_springs == pytest.approx(1e-3 / CRACK_QS) and p.fracture_energy_springs_note is None
+
+
+def test_the_work_of_fracture_subtracts_the_energy_still_stored():
+    c, th = _quasistatic()
+    p = material_properties(c, fit_window=(0.0, 0.004), thermo=th, crack_length=CRACK_QS, quasistatic=True,
+                            failure_fraction=0.65)
+    # first row after the peak below 0.65 * 0.008 = 0.0052: the one at 0.005, with energy still stored
+    assert p.failure_strain == pytest.approx(0.005)
+    stored = 0.5 * 0.005 * 0.005 * W_QS * L0_QS
+    work = (1.6e-5 + 9e-6) * W_QS * L0_QS
+    assert p.stored_energy == pytest.approx(stored, rel=1e-12)
+    assert p.fracture_energy == pytest.approx((work - stored) / CRACK_QS, rel=1e-12)
+    assert p.fracture_energy_springs is None and p.fracture_energy_springs_note.startswith("not determined")
+
+
+def test_the_grip_work_is_the_trapezoid_without_breaks():
+    from imagemech.analysis.properties import grip_work_density
+
+    c, th = _quasistatic()
+    trapezoid = grip_work_density(c)
+    assert trapezoid[-1] == pytest.approx(material_properties(c, fit_window=(0.0, 0.004)).toughness, rel=1e-12)
+    with_breaks = grip_work_density(c, th["breaks"].to_numpy())
+    assert np.array_equal(with_breaks[:5], trapezoid[:5])  # the same up to the first break
+    assert with_breaks[-1] > trapezoid[-1]  # the chords leave out what the breaks cut off
+
+
+def test_a_quasistatic_run_that_does_not_fail_says_so():
+    c, th = _quasistatic()
+    head = StressStrainCurve(c.step[:6], c.strain[:6], c.stress[:6], L0_QS, W_QS, "x")
+    p = material_properties(head, fit_window=(0.0, 0.004), thermo=th.iloc[:6], crack_length=CRACK_QS,
+                            quasistatic=True)
+    assert p.tensile_strength == pytest.approx(0.008)
+    assert p.failure_strain is None
+    assert p.failure_note.startswith("not determined: the stress did not fall below 0.1 of its peak")
+    assert p.fracture_energy is None and "did not fail" in p.fracture_energy_note
+    # a dynamic run keeps its old reading: failure at the last row
+    assert material_properties(head, fit_window=(0.0, 0.004)).failure_strain == pytest.approx(0.005)
+
+
+def test_the_table_defines_each_quantity_for_its_loading_mode(tmp_path):
+    c, th = _quasistatic()
+    qs = material_properties(c, fit_window=(0.0, 0.004), thermo=th, crack_length=CRACK_QS, quasistatic=True)
+    dyn = material_properties(c, fit_window=(0.0, 0.004), thermo=th, crack_length=CRACK_QS)
+    tq = properties_table(qs, provenance(engine="test")).set_index("quantity")
+    td = properties_table(dyn, provenance(engine="test")).set_index("quantity")
+    assert (tq["definition"] != "").all() and (td["definition"] != "").all()
+    assert "work of fracture" in tq.loc["fracture_energy", "definition"]
+    assert "released between the peak and failure" in td.loc["fracture_energy", "definition"]
+    assert "before the first break" in tq.loc["youngs_modulus", "definition"]
+    # a value that exists keeps no other quantity's reason: the intercept beside a determined fit
+    assert tq.loc["fit_intercept", "note"] == ""
+    assert pd.isna(tq.loc["poissons_ratio", "value"]) and tq.loc["poissons_ratio", "note"].startswith("not determined")
+
+
+# --- Poisson's ratio --------------------------------------------------------------------------------
+
+def _gripped(nx: int = 40, ny: int = 10):
+    return triangular_lattice(LatticeSpec(nx=nx, ny=ny, clamp_columns=2))
+
+
+def _green(h: np.ndarray) -> np.ndarray:
+    f = np.eye(2) + h
+    return 0.5 * (f.T @ f - np.eye(2))
+
+
+def test_poissons_ratio_of_an_affine_deformation_is_exact():
+    """Any affine map, with a rotation and a translation, gives back its strains exactly; what the
+    grips do outside the middle half does not enter."""
+    from imagemech.analysis.properties import middle_strain
+
+    d = _gripped()
+    x0 = d.x[:, :2]
+    h = np.array([[2e-3, 4e-4], [4e-4, -0.3 * 2e-3]])  # stretch, contraction, shear
+    theta = 0.05  # a rigid rotation on top, and a translation
+    rot = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+    x = x0 @ (rot @ (np.eye(2) + h)).T + np.array([3.0, -1.0])
+    m = middle_strain(d, x, 3, 4)
+    e = _green(h)  # the Green-Lagrange strain does not see the rotation
+    assert m.green_axial == pytest.approx(e[0, 0], rel=1e-9) and m.green_transverse == pytest.approx(e[1, 1], rel=1e-9)
+    assert m.poissons_ratio == pytest.approx(-e[1, 1] / e[0, 0], rel=1e-9)
+    plain = middle_strain(d, x0 @ (np.eye(2) + h).T, 3, 4)
+    assert plain.axial_strain == pytest.approx(2e-3, rel=1e-12)  # the engineering strain of the map
+    # uniaxial stress of a triangular lattice: diagonals unstretched, nu = 1/3 exactly at any stretch
+    stretch = 0.05
+    across = np.sqrt((4.0 - (1.0 + stretch) ** 2) / 3.0)
+    lattice = middle_strain(d, x0 * np.array([1.0 + stretch, across]), 3, 4)
+    assert lattice.poissons_ratio == pytest.approx(1.0 / 3.0, rel=1e-12)
+    # disturbing everything outside the middle half (the grips' end effects) changes nothing
+    xd = x0 @ (np.eye(2) + h).T
+    centre = 0.5 * (x0[d.types == 3, 0].max() + x0[d.types == 4, 0].min())
+    half = 0.25 * (x0[d.types == 4, 0].min() - x0[d.types == 3, 0].max())
+    outside = np.abs(x0[:, 0] - centre) > half
+    xd[outside] += np.random.default_rng(0).normal(0, 1e-2, size=(int(outside.sum()), 2))
+    m2 = middle_strain(d, xd, 4, 3)  # the clamp types in either order
+    assert m2.poissons_ratio == pytest.approx(plain.poissons_ratio, rel=1e-12)
+    assert 0 < m2.particles < 0.6 * d.natoms
+
+
+def test_poissons_ratio_errors():
+    from imagemech.analysis.properties import middle_strain
+
+    d = _gripped()
+    with pytest.raises(ValueError, match="not stretched"):
+        middle_strain(d, d.x[:, :2].copy(), 3, 4)
+    with pytest.raises(ValueError, match="need particles"):
+        middle_strain(d, d.x[:, :2], 3, 9)
+    with pytest.raises(ValueError, match="middle must be in"):
+        middle_strain(d, d.x[:, :2], 3, 4, middle=0.0)
+
+
+# --- a composite's bounds and the broken springs' energy ------------------------------------------
+
+def test_modulus_bounds_and_their_check():
+    from imagemech.analysis.properties import bounds_check, modulus_bounds
+
+    upper, lower = modulus_bounds(6e-4, 1e-5)
+    assert upper == pytest.approx(2 * 6e-4 / np.sqrt(3)) and lower == pytest.approx(2 * 1e-5 / np.sqrt(3))
+    inside = bounds_check(3e-4, upper, lower)
+    assert inside["passed"] and inside["name"] == "modulus_bounds" and "note" not in inside
+    above, below = bounds_check(1.01 * upper, upper, lower), bounds_check(0.99 * lower, upper, lower)
+    assert not above["passed"] and "above the affine bound" in above["note"]
+    assert not below["passed"] and "below the softest phase" in below["note"]
+    missing = bounds_check(None, upper, lower, note="not determined: too few rows")
+    assert missing["passed"] is False and missing["note"] == "Young's modulus not determined: too few rows"
+
+
+def test_broken_spring_energy():
+    from imagemech.analysis.properties import broken_spring_energy
+
+    d = _gripped(10, 4)
+    springs = {1: Spring("leb", 2.0, 1.0, 1.1), 2: Spring("leb", 1.0, 1.0, 1.5), 3: Spring("lecs", 4.0, epsc=0.05)}
+    broken = np.zeros(d.nbonds, bool)
+    broken[:7] = True
+    expect = 0.0
+    for t, r in zip(d.bond_types[:7], d.bond_lengths()[:7]):
+        s = springs[int(t)]
+        expect += 0.5 * s.k * (s.cutoff(r) - s.rest_length(r)) ** 2
+    assert broken_spring_energy(d, springs, broken) == pytest.approx(expect, rel=1e-12) and expect > 0
+    assert broken_spring_energy(d, springs, np.zeros(d.nbonds, bool)) == 0.0
+    with pytest.raises(ValueError, match="shape"):
+        broken_spring_energy(d, springs, broken[:-1])

@@ -66,6 +66,11 @@ def test_properties_of_both_engines(report):
     p = report.properties.pivot(index="quantity", columns="engine", values="value")
     assert (p.loc["youngs_modulus"] > 0).all() and (p.loc["tensile_strength"] > 0).all()
     assert (p.loc["fracture_energy"] > 0).all()
+    # A quantity is determined by both engines or by neither (Poisson's ratio and the middle-half
+    # modulus need a dump of the quasi-static protocol, which this dynamic scene has not).
+    missing = p.isna()
+    assert (missing["CuLSM"] == missing["LAMMPS"]).all(), p
+    p = p[~missing["CuLSM"]]
     rel = (p["CuLSM"] - p["LAMMPS"]).abs() / p["LAMMPS"].abs()
     assert (rel < 1e-6).all(), rel
 

@@ -29,7 +29,7 @@ def test_the_three_configs_validate_and_plan():
     assert set(default.scenes) == {"oscillator", "composite", "bone", "elastic"}
     assert default.oscillators == ("oscillator",)
     assert default.twins == ("composite",)  # the LAMMPS twin only where asked
-    assert default.fields == {"composite": (0.02,)}  # fields only for the requested strains
+    assert default.fields == {"composite": (0.005,)}  # fields only for the requested strains
     assert set(default.segmented) == {"bone", "elastic"} and default.generated == ("composite",)
     assert set(default.images) == {"bone_ct", "uniform"}
     paper = plans["paper"]
@@ -40,7 +40,9 @@ def test_the_three_configs_validate_and_plan():
 def test_defaults_are_filled_in(cfg):
     pc.validate(cfg)
     s = cfg["scenes"]["composite"]
-    assert s["loading"]["transverse"] == "fixed"
+    paper = pc.validate(load("paper"))["scenes"]["poisson_rho1.0"]
+    assert paper["loading"]["transverse"] == "fixed" and paper["loading"]["mode"] == "dynamic"
+    assert s["loading"]["break_policy"] == "one" and s["analysis"]["startup_transits"] == 1
     assert s["precision"] == "float64"
     assert cfg["lammps"]["method"] == "shiftcut+break"
     assert cfg["engine"]["binary"] is None
@@ -162,6 +164,8 @@ def test_config_errors_name_the_config_file():
 def test_steps_from_final_strain_or_steps(cfg):
     pc.validate(cfg)
     comp = cfg["scenes"]["composite"]
+    assert pc.steps_of(comp) == 160  # quasi-static: 0.08 / 5e-4 load increments
+    comp["loading"]["mode"] = "dynamic"
     assert pc.steps_of(comp) == round(0.08 / 2e-6)
     comp["loading"]["steps"] = 123
     assert pc.steps_of(comp) == 123

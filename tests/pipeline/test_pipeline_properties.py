@@ -33,7 +33,10 @@ def _scene_cfg(**analysis) -> dict:
     s = cfg["scenes"]["composite"]
     s["generator"]["params"].update(lx=200, ly=100, radius=10)
     s["notches"] = [{"kind": "edge", "edge": "bottom", "depth": 20, "width": 20}]
-    s["outputs"].update(crack_strain=None, lammps_twin=False)
+    s["outputs"].update(crack_strain=None, lammps_twin=False, fields={"strains": [], "bins": None, "strain_cutoff": 1.2})
+    # dynamic loading: a wave-dominated curve (quasi-static runs: tests/pipeline/test_quasistatic.py)
+    s["loading"].update(mode="dynamic", ftol=None, transverse="fixed")
+    s["analysis"].update(poisson_strain=None, failure_fraction=0.1)
     s["checks"].update(energy_rel_diff=None, modulus_ratio_tolerance=0.1)
     s["analysis"].update(analysis)
     return s
@@ -138,9 +141,21 @@ def test_a_clean_curve_keeps_its_modulus_and_passes_the_check(tmp_path):
     assert p["youngs_modulus"] == pytest.approx(0.97 * ref, rel=1e-9) and p["modulus_note"] is None
     assert doc["modulus_ratio"] == pytest.approx(0.97, rel=1e-9)
     assert doc["check"]["passed"] is True and "note" not in doc["check"]
+    # but no composite with soft inclusions is that stiff: above the affine bound 2 K_mean / sqrt 3
+    bounds = {c["name"]: c for c in doc["checks"]}["modulus_bounds"]
+    assert bounds["passed"] is False and "above the affine bound" in bounds["note"]
     html, summary = _report(lay, tmp_path)
-    assert summary["all_checks_passed"] is True
+    assert summary["all_checks_passed"] is False
+    assert [c["passed"] for c in summary["checks"]] == [True, False]
     assert "Young&#x27;s modulus not determined" not in html
+
+
+def test_a_modulus_between_the_bounds_passes_them(tmp_path):
+    lay = _run(tmp_path, lambda e: 4e-4 * e)
+    doc = _properties(lay)
+    bounds = doc["modulus_bounds"]
+    assert bounds["lower"] < 4e-4 < bounds["upper"]
+    assert {c["name"]: c for c in doc["checks"]}["modulus_bounds"]["passed"] is True
 
 
 def test_the_threshold_comes_from_the_scene(tmp_path):

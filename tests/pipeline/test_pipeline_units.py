@@ -63,6 +63,10 @@ def test_lattice_scene_moves_the_clamps_at_the_strain_rate(tmp_path):
     cfg = default_cfg()["scenes"]["composite"]
     cfg["generator"]["params"].update(lx=200, ly=100, radius=10)
     cfg["notches"] = [{"kind": "edge", "edge": "bottom", "depth": 20, "width": 20}]
+    # dynamic loading, the composite's former outputs (tests/pipeline/test_quasistatic.py: quasi-static)
+    cfg["loading"].update(mode="dynamic", ftol=None, transverse="fixed")
+    cfg["analysis"].update(poisson_strain=None)
+    cfg["outputs"].update(crack_strain=0.075, fields={"strains": [0.02], "bins": None, "strain_cutoff": 1.2})
     data = tmp_path / "m.data"
     mapping = model.i2p_mapping(cfg, str(data))
     i2p.run(i2p.config_from_mapping(mapping), durable=False)

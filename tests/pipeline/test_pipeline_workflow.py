@@ -108,7 +108,7 @@ def test_a_bad_sweep_value_is_named_by_its_grid_key(tmp_path):
 
 def test_default_run_finishes_within_budget(default_run):
     assert "steps (100%) done" in default_run.result.output
-    # the budget is 5 minutes on 2 cores; leave room for a busy CI machine
+    # the default run is a few minutes on 2 cores; leave room for a busy CI machine
     assert default_run.result.seconds < 600
 
 
@@ -121,9 +121,20 @@ def test_report_exists_and_numbers_are_within_tolerance(default_run):
     osc = checks[("oscillator", "oscillator_error")]
     assert osc["passed"] and osc["value"] < 1e-3
     energy = checks[("composite", "energy_rel_diff")]
-    assert energy["passed"] and energy["value"] < 1e-6
+    assert energy["passed"] and energy["value"] < 1e-8  # the twin runs the same protocol, predictor included
     modulus = checks[("elastic", "modulus_ratio")]
-    assert modulus["passed"] and abs(modulus["value"] - 1.0) < 0.02
+    assert modulus["passed"] and abs(modulus["value"] - 1.0) < 0.005
+    for name in ("composite", "bone"):  # a composite's modulus between its bounds
+        assert checks[(name, "modulus_bounds")]["passed"]
+    # the default scenes are quasi-static and every property of theirs is determined
+    for name in ("composite", "bone", "elastic"):
+        s = summary["scenes"][name]
+        assert s["loading"] == "quasistatic" and s["relaxation"]["unconverged_increments"] == 0
+        for quantity in ("youngs_modulus", "fit_r2", "fit_intercept", "poissons_ratio", "youngs_modulus_middle",
+                         "tensile_strength", "strain_at_peak", "toughness", "failure_strain", "fracture_energy",
+                         "fracture_energy_springs"):
+            assert s["properties"][quantity] is not None, (name, quantity)
+    assert "not determined" not in html
     assert summary["all_checks_passed"]
     for c in checks.values():
         assert f"{c['value']:.4g}" in html  # the report shows the numbers it was judged by
@@ -136,7 +147,9 @@ def test_outputs_skip_what_a_scene_does_not_need(default_run):
     for name in ("oscillator", "bone", "elastic"):
         assert not (scenes / name / "lammps").exists()
     assert not (scenes / "bone" / "fields").exists() and not (scenes / "elastic" / "fields").exists()
-    assert not list((scenes / "elastic" / "culsm" / "dumps").glob("dump.*"))  # no dump asked for
+    # the elastic scene dumps only for Poisson's ratio (at 0.01): every 10th increment
+    steps = sorted(int(f.name.split(".")[1]) for f in (scenes / "elastic" / "culsm" / "dumps").glob("dump.*"))
+    assert steps and all(s % 10 == 0 for s in steps)
     bone = json.loads((scenes / "bone" / "properties" / "properties.json").read_text())
     run = json.loads((scenes / "bone" / "culsm" / "run.json").read_text())
     assert run["steps_run"] <= run["steps"] and bone["halted"] == run["halted"]
@@ -178,11 +191,15 @@ def test_rerun_after_a_finished_run_does_nothing(default_run):
 
 def test_a_rebuilt_engine_reruns_the_culsm_jobs_and_not_the_lammps_ones(default_run):
     binary = default_run.workdir / "culsm"  # this run's engine.binary (a prebuilt engine)
-    before = binary.stat()
-    os.utime(binary, ns=(before.st_atime_ns, before.st_mtime_ns + 10**12))  # "rebuilt" 1000 s later
+    before, original = binary.stat(), binary.read_bytes()
+    # "rebuilt" 1000 s later, with other bytes: a CPU-only build is under Snakemake's 1 MB checksum
+    # limit, so a new time stamp alone (same content) would rightly rerun nothing
+    binary.write_bytes(original + b"\0")
+    os.utime(binary, ns=(before.st_atime_ns, before.st_mtime_ns + 10**12))
     try:
         res = snakemake(["-n", "--configfile", str(default_run.config)], default_run.workdir)
     finally:
+        binary.write_bytes(original)
         os.utime(binary, ns=(before.st_atime_ns, before.st_mtime_ns))
     assert res.returncode == 0, res.output[-3000:]
     jobs = planned_jobs(res.output)

@@ -345,19 +345,62 @@ $defs:
           drop_floating: {type: boolean, description: Remove clusters no clamp holds., default: false}
       loading:
         type: object
-        description: Displacement-controlled tension - the two clamps move apart along axis.
+        description: >
+          Displacement-controlled tension - the two clamps move apart along axis, either in time
+          (mode dynamic - velocity Verlet steps of dt) or by load increments each relaxed to
+          equilibrium (mode quasistatic - FIRE energy minimisation, docs/validation.md "Quasi-static protocol").
         additionalProperties: false
         default: {}
         properties:
           axis: {type: string, enum: [x, y], description: Loading axis., default: x}
-          strain_rate: {type: number, exclusiveMinimum: 0, description: Engineering strain per unit time (the clamps move apart at strain_rate x gauge length)., default: 1.0e-6}
+          mode:
+            type: string
+            enum: [dynamic, quasistatic]
+            description: >
+              dynamic - the grips move at constant velocity and the specimen follows by velocity
+              Verlet (waves, rate effects, impact); quasistatic - the grips move by strain_step per
+              load increment and every increment is relaxed to mechanical equilibrium (FIRE) with
+              its springs beyond RC broken one avalanche at a time (CuLSM `quasistatic`; dt,
+              damping and thermo_every are then not used - one thermo row per increment).
+            default: dynamic
+          strain_rate: {type: number, exclusiveMinimum: 0, description: "Engineering strain per unit time (the clamps move apart at strain_rate x gauge length). quasistatic - only sets the clamp velocities, of which one increment moves strain_step / strain_rate time units' worth.", default: 1.0e-6}
           final_strain: {type: [number, "null"], exclusiveMinimum: 0, description: Run until this grip strain (or give steps)., default: 0.1}
-          steps: {type: [integer, "null"], minimum: 1, description: Number of steps (overrides final_strain)., default: null}
+          steps: {type: [integer, "null"], minimum: 1, description: "Number of steps (overrides final_strain); quasistatic - number of load increments.", default: null}
+          strain_step:
+            type: number
+            exclusiveMinimum: 0
+            description: >
+              quasistatic - grip strain per load increment (the run has ceil(final_strain /
+              strain_step) increments; dumps, fields and the crack figure fall on increments).
+            default: 5.0e-4
+          ftol:
+            type: [number, "null"]
+            exclusiveMinimum: 0
+            description: >
+              quasistatic - a relaxation stops once the largest force on a free particle is at most
+              this (force units). Null - 0.01 pi K_mean a^2 strain_step / L0 (K_mean the mean spring
+              constant of the specimen, a the spacing, L0 the gauge length): the residual force whose
+              slowest mode, a half wave over the gauge, could change the first increment's stress by
+              1% (docs/validation.md).
+            default: null
+          maxiter:
+            type: integer
+            minimum: 1
+            description: quasistatic - most FIRE iterations of one relaxation; one that stops there is reported as not converged.
+            default: 100000
+          break_policy:
+            type: string
+            enum: [one, all]
+            description: >
+              quasistatic - at a load with springs beyond RC - one - break the most overstretched
+              spring and relax, until none is left (the avalanche in order); all - break all of
+              them at once and relax (fewer relaxations, a coarser avalanche).
+            default: one
           transverse: {type: string, enum: [fixed, free], description: Clamp motion across the axis - held (fixed) or free., default: fixed}
           halt_failure: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 1, description: Stop once the load fell below this fraction of its peak (null - run all steps)., default: null}
-      dt: {type: number, exclusiveMinimum: 0, description: Time step., default: 1.0}
-      damping: {type: number, minimum: 0, description: Viscous damping gamma (F -= gamma v)., default: 0.0}
-      thermo_every: {type: integer, minimum: 1, description: Steps between thermo rows (energies, clamp forces)., default: 100}
+      dt: {type: number, exclusiveMinimum: 0, description: Time step (dynamic loading; not used in quasistatic loading)., default: 1.0}
+      damping: {type: number, minimum: 0, description: Viscous damping gamma (F -= gamma v; dynamic loading only)., default: 0.0}
+      thermo_every: {type: integer, minimum: 1, description: Steps between thermo rows (energies, clamp forces; quasistatic loading writes one per increment)., default: 100}
       outputs:
         type: object
         description: What to write and compute; nothing that is not asked for is run.
@@ -370,7 +413,7 @@ $defs:
             additionalProperties: false
             default: {}
             properties:
-              every: {type: [integer, "null"], minimum: 1, description: Steps between dumps (null - only what fields and crack_strain need)., default: null}
+              every: {type: [integer, "null"], minimum: 1, description: Steps (quasistatic - increments) between dumps (null - only what fields, crack_strain and Poisson's ratio need)., default: null}
               columns:
                 type: array
                 items: {type: string, enum: [id, type, x, y, z, vx, vy, vz, sxx, syy, szz, sxy, sxz, syz]}
@@ -404,11 +447,19 @@ $defs:
             items: {type: number, minimum: 0}
             minItems: 2
             maxItems: 2
-            description: Strain window of the modulus fit (null - 20% to 80% of the strain at the first broken spring).
+            description: "Strain window of the modulus fit (null - dynamic: 20% to 80% of the strain at the first broken spring; quasistatic: from 0 to the last increment before the first break)."
             default: null
           failure_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: Failure is the first strain after the peak with stress below this fraction of the peak., default: 0.1}
           min_fit_r2: {type: number, minimum: 0, maximum: 1, description: "The modulus is reported only if its linear fit has a positive slope and at least this R^2; otherwise it is null (not determined) with the reason, and a modulus_ratio_tolerance check fails.", default: 0.9}
-          startup_transits: {type: number, minimum: 0, description: "The peak stress (strength, strain at peak, failure, fracture energy) is searched after this many crossings of the gauge length by the fastest longitudinal wave (the grips' start-up reaction before it is their impact, not the material's response); 0 searches the whole curve.", default: 1}
+          startup_transits: {type: number, minimum: 0, description: "The peak stress (strength, strain at peak, failure, fracture energy) is searched after this many crossings of the gauge length by the fastest longitudinal wave (the grips' start-up reaction before it is their impact, not the material's response); 0 searches the whole curve. Not used in quasistatic loading (no start-up transient).", default: 1}
+          poisson_strain:
+            type: [number, "null"]
+            exclusiveMinimum: 0
+            description: >
+              quasistatic - grip strain of the dump Poisson's ratio is measured on (transverse over
+              axial strain of the particles in the middle half of the gauge; it must lie in the
+              elastic branch, before the first break). Null - the first increment.
+            default: null
       checks:
         type: object
         description: Acceptance checks shown in the report (and asserted by the tests).
