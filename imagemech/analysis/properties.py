@@ -152,7 +152,9 @@ def longitudinal_wave_speed(data: LatticeData, stiffness: Mapping[int, float], a
 
 
 DEFAULT_MIN_FIT_R2 = 0.9  # the schema's default of analysis.min_fit_r2
-ENERGY = "energy/length^2"
+# The scene's own (LAMMPS lj-like) units, named as such: no calibration to physical units is applied.
+ENERGY = "model units (energy/length^2)"
+ENERGY_PER_LENGTH = "model units (energy/length)"
 
 
 @dataclass(frozen=True)
@@ -182,8 +184,8 @@ class MaterialProperties:
 
     UNITS = {"youngs_modulus": ENERGY, "tensile_strength": ENERGY,
              "strain_at_peak": "1", "toughness": ENERGY, "failure_strain": "1",
-             "fracture_energy": "energy/length", "fit_r2": "1", "fit_intercept": ENERGY,
-             "fracture_energy_springs": "energy/length", "poissons_ratio": "1", "youngs_modulus_middle": ENERGY}
+             "fracture_energy": ENERGY_PER_LENGTH, "fit_r2": "1", "fit_intercept": ENERGY,
+             "fracture_energy_springs": ENERGY_PER_LENGTH, "poissons_ratio": "1", "youngs_modulus_middle": ENERGY}
     NOTES = {"youngs_modulus": "modulus_note", "fracture_energy": "fracture_energy_note",
              "tensile_strength": "strength_note", "strain_at_peak": "strength_note",
              "failure_strain": "failure_note", "fit_intercept": "modulus_note",
