@@ -484,9 +484,10 @@ CULSM_HD real kinetic_energy_body(const KernelData<D>& p, int64_t i) {
   return real(0.5) * p.mass[p.type[i]] * v2;
 }
 
-// Spring force on particle i recomputed from positions (observers: reactions, stress).
+// The spring of adjacency entry e at particle i: the separation d = x_j - x_i to its other end,
+// and r^2.
 template <int D>
-CULSM_HD real slot_force(const KernelData<D>& p, int64_t i, int32_t e, real d[D]) {
+CULSM_HD real slot_separation(const KernelData<D>& p, int64_t i, int32_t e, real d[D]) {
   const int32_t s = e >> 1;
   const int32_t j = (e & 1) ? p.si[s] : p.sj[s];
   real r2 = 0;
@@ -495,6 +496,14 @@ CULSM_HD real slot_force(const KernelData<D>& p, int64_t i, int32_t e, real d[D]
     d[c] = p.x[c][j] - p.x[c][i];
     r2 += d[c] * d[c];
   }
+  return r2;
+}
+
+// Spring force on particle i recomputed from positions (observers: reactions, stress).
+template <int D>
+CULSM_HD real slot_force(const KernelData<D>& p, int64_t i, int32_t e, real d[D]) {
+  const int32_t s = e >> 1;
+  const real r2 = slot_separation(p, i, e, d);
   return spring_force_factor(p.k[s], p.r0[s], p.code[s], r2);  // padding spring: code 0, no force
 }
 
@@ -588,14 +597,8 @@ CULSM_HD FireTerms relax_force_body(const KernelData<D>& p, int64_t i, real rest
   for (int slot = 0; slot < p.width; ++slot) {
     const int32_t e = p.entry[slot * p.n + i];
     const int32_t s = e >> 1;
-    const int32_t j = (e & 1) ? p.si[s] : p.sj[s];
     real d[D];
-    real r2 = 0;
-    CULSM_UNROLL
-    for (int c = 0; c < D; ++c) {
-      d[c] = p.x[c][j] - p.x[c][i];
-      r2 += d[c] * d[c];
-    }
+    const real r2 = slot_separation(p, i, e, d);
     real es = 0;
     const real fac = rest_force_factor(p.k[s], p.r0[s], p.code[s], r2, es);
     energy += es;
