@@ -1,5 +1,6 @@
 // libFuzzer target: the script interpreter, in a scratch folder with a small valid data file.
-// Runs are capped at 200 steps by the harness (a fuzzed `run 1 1e12` is valid input, not a bug);
+// Runs are capped at 200 steps, quasi-static loading at 20 increments and 1000 FIRE iterations per
+// relaxation by the harness (a fuzzed `run 1 1e12` is valid input, not a bug);
 // every other command runs as written. Engine errors are expected; anything else is a bug.
 #include <unistd.h>
 
@@ -51,6 +52,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       char* end = nullptr;
       const long long n = std::strtoll(tok[2].c_str(), &end, 10);
       if (*end == '\0' && n > 200) line = "run " + tok[1] + " 200" + (tok.size() > 3 ? " " + tok[3] : "");
+    }
+    // Likewise 20 load increments and 1000 FIRE iterations per relaxation.
+    const auto cap = [&](size_t k, long long most) {
+      char* end = nullptr;
+      const long long n = std::strtoll(tok[k].c_str(), &end, 10);
+      if (*end == '\0' && n > most) tok[k] = std::to_string(most);
+    };
+    if (tok.size() >= 5 && tok[0] == "quasistatic") {
+      cap(2, 20);
+      cap(4, 1000);
+    }
+    if (tok.size() >= 3 && tok[0] == "minimize") cap(2, 1000);
+    if (!tok.empty() && (tok[0] == "quasistatic" || tok[0] == "minimize")) {
+      line.clear();
+      for (const std::string& t : tok) line += t + " ";
     }
     lines.push_back(line);
   }
