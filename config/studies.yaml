@@ -5,7 +5,7 @@
 #
 # writes RESULTS/report.html (results/studies/report.html). The scenes below are ordinary
 # workflow scenes; the studies only use their scene.json (the target `studies` does not run the
-# per-scene pipeline or its report). About 15 minutes on 2 idle cores (docs/studies.md has the
+# per-scene pipeline or its report). About 20-25 minutes on 2 idle cores (docs/studies.md has the
 # measured times); timings share the machine with whatever else runs, so run it on idle cores.
 results: results/studies
 
@@ -147,7 +147,7 @@ scenes:
       - {kind: edge, edge: bottom, depth: 200, width: 20}
 
 studies:
-  run: [accuracy, stability, drift, hardcases, fig7]
+  run: [accuracy, stability, drift, hardcases, fig7, griffith, rate]
 
   accuracy:
     scenes: [homogeneous, composite, bone]
@@ -202,6 +202,44 @@ studies:
     steps: 1000                 # the paper ran 100k; the table also projects to 100k
     repeats: 3
     records: bench/results/fig7_gpu.csv
+
+  # Centre-cracked plates of one spring type (K = 1, a = 1, breaking at 1% stretch), 80 particles per
+  # row, H = 1.5 W, quasi-static to failure with both breaking policies (docs/studies.md, Griffith).
+  griffith:
+    nx: 80
+    aspect: 1.5
+    k: 1.0
+    a: 1.0
+    eps_c: 0.01
+    cracks: [0.1, 0.2, 0.3, 0.4]
+    policies: [one, all]
+    ftol_fraction: 1.0e-5       # FTOL = 1e-5 x the breaking force K (RC - R0)
+    increments_to_failure: 200
+    correction: tada
+    size_series: [20, 40, 80, 160, 320]
+    size_crack: 0.2
+    tolerance: 0.1
+    slope_tolerance: 0.1
+
+  # A notched composite (soft discs in a stiff matrix), dynamic at strain rates 1e-4 to 1e-7 (each
+  # 10x slower) with light damping, against its quasi-static curve (docs/studies.md, Rate).
+  rate:
+    nx: 40
+    aspect: 1.0
+    notch: 0.25
+    inclusion_radius: 3.0
+    inclusion_fraction: 0.2
+    seed: 1
+    springs:
+      "1-1": {k: 1.0, eps_c: 0.01}
+      "1-2": {k: 0.3, eps_c: 0.02}
+      "2-2": {k: 0.1, eps_c: 0.05}
+    damping: 0.01
+    dt_fraction: 0.1
+    rates: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7]
+    final_strain: 0.012
+    increments: 2400
+    tolerance: 0.01
 
 report:
   title: ImageMech studies (issue 7)

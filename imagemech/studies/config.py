@@ -50,6 +50,13 @@ def validate(section: Mapping[str, Any] | None, scenes: Mapping[str, Mapping[str
         raise ConfigError(f"studies.{exc}") from None
     if "stability" in cfg["run"] and not cfg["stability"]["scenes"]:
         raise ConfigError("studies.stability.scenes: the study is in studies.run but defines no scene")
+    lo, hi = cfg["rate"]["fit_window"]
+    if not lo < hi:
+        raise ConfigError(f"studies.rate.fit_window: needs lo < hi, got [{lo}, {hi}]")
+    pairs = cfg["rate"]["springs"]
+    missing = [p for p in ("1-1", "1-2", "2-2") if p not in pairs and p[::-1] not in pairs]
+    if missing:
+        raise ConfigError(f"studies.rate.springs: every phase pair needs a spring, missing {missing}")
     for name, s in cfg["stability"]["scenes"].items():
         if "2" in "".join(s["stiffness"]) and s["inclusion_radius"] <= 0:
             raise ConfigError(f"studies.stability.scenes.{name}.stiffness: phase 2 needs inclusion_radius > 0")
@@ -93,10 +100,31 @@ def report_inputs(cfg: Mapping[str, Any], results: str) -> dict[str, Any]:
         out.update(drift=f"{results}/drift/drift.csv", drift_plot=f"{results}/drift/energy_error.png")
     if "hardcases" in run:
         out["hardcases"] = f"{results}/hardcases/table.csv"
+    if "griffith" in run:
+        out.update(griffith=f"{results}/griffith/table.csv", griffith_fits=f"{results}/griffith/fits.csv",
+                   griffith_sizes=f"{results}/griffith/sizes.csv", griffith_checks=f"{results}/griffith/checks.csv",
+                   griffith_plot=f"{results}/griffith/griffith.png")
+    if "rate" in run:
+        out.update(rate=f"{results}/rate/table.csv", rate_checks=f"{results}/rate/checks.csv",
+                   rate_plot=f"{results}/rate/rate.png")
     if "fig7" in run:
         out.update(fig7=f"{results}/fig7/walltime.csv", speedups=f"{results}/fig7/speedups.csv",
                    fig7_plot=f"{results}/fig7/fig7_walltime.png")
     return out
+
+
+def griffith_plates(cfg: Mapping[str, Any]) -> list[str]:
+    """Names of the Griffith study's engine runs (``<2c/W>-<policy>``; 0: the uncracked plate)."""
+    from imagemech.studies.griffith import plate_name, plates
+
+    return [plate_name(r, p) for r, p in plates(cfg["griffith"])]
+
+
+def rate_protocols(cfg: Mapping[str, Any]) -> list[str]:
+    """Names of the rate study's runs: ``quasistatic`` and ``rate<r>`` per strain rate."""
+    from imagemech.studies.rate import protocols
+
+    return protocols(cfg["rate"])
 
 
 def fig7_threads(cfg: Mapping[str, Any]) -> int:

@@ -3,7 +3,8 @@
 Sections: the claims each study checks (with value, tolerance and verdict), run time against
 error (convergence and Pareto figures, order fits, recommended settings, the whole table),
 stability (measured thresholds against 2/omega_max and the engine's warning; NVE energy error),
-hard cases, and the measured Fig. 7. ``studies_summary.json`` holds the same numbers.
+hard cases, the measured Fig. 7, Griffith's centre-cracked plates and rate independence.
+``studies_summary.json`` holds the same numbers.
 """
 
 from __future__ import annotations
@@ -58,6 +59,11 @@ def claims(inputs: Mapping[str, Any]) -> list[dict[str, Any]]:
             out.append({"study": "hard cases", "name": f"{r['case']}: {r['verdict']}", "value": r["expect"],
                         "tolerance": "run correctly or stop (exit 3); no non-finite output",
                         "passed": bool(r["passed"])})
+    for key in ("griffith_checks", "rate_checks"):   # studies that write their own claims
+        if key in inputs:
+            for _, r in _read(inputs[key]).iterrows():
+                out.append({"study": r["study"], "name": r["name"], "value": r["value"], "tolerance": r["tolerance"],
+                            "passed": bool(r["passed"])})
     return out
 
 
@@ -113,6 +119,28 @@ def build(inputs: Mapping[str, Any], title: str, capabilities: str, template: st
         body = (img(inputs["fig7_plot"], "wall time against particle number, and speed-ups (same machine only)")
                 + table(f, [c for c in cols if c in f.columns]) + "<h3>Speed-ups</h3>" + table(sp))
         sections.append(("fig7", "Fig. 7, measured", body))
+    if "griffith" in inputs:
+        g, fits, sizes = _read(inputs["griffith"]), _read(inputs["griffith_fits"]), _read(inputs["griffith_sizes"])
+        summary["griffith"] = {"plates": g.to_dict("records"), "fits": fits.to_dict("records"),
+                               "sizes": sizes.to_dict("records")}
+        cols = ["ratio", "policy", "status", "particles", "c", "c_over_a", "alpha", "peak_stress", "peak_stress_upper",
+                "linear_stress", "engine_over_linear", "k_over_griffith", "k_energy_over_griffith", "breaks_at_failure",
+                "modulus_engine", "modulus_lattice", "iterations", "converged", "wall_s"]
+        body = (img(inputs["griffith_plot"], "failure stress against the half crack length (log-log), the toughness "
+                    "against c / a, and the quasi-static stress-strain curves", wide=True)
+                + "<h3>Plates</h3>" + table(g, [c for c in cols if c in g.columns])
+                + "<h3>Toughness fits (K_G = sqrt(E G))</h3>" + table(fits)
+                + "<h3>Linear first break of growing plates</h3>" + table(sizes))
+        sections.append(("griffith", "Griffith: centre-cracked plates", body))
+    if "rate" in inputs:
+        r = _read(inputs["rate"])
+        summary["rate"] = r.to_dict("records")
+        cols = ["protocol", "rate", "status", "particles", "dt", "damping", "steps_run", "transits", "modulus", "peak_stress",
+                "peak_strain", "broken_at_peak", "modulus_over_qs", "peak_over_qs", "peak_strain_over_qs",
+                "first_break_over_qs", "qs_resolution", "fit_window", "wall_s"]
+        body = (img(inputs["rate_plot"], "stress-strain curves of the dynamic runs and the quasi-static curve; "
+                    "relative differences against the rate", wide=True) + table(r, [c for c in cols if c in r.columns]))
+        sections.append(("rate", "Rate independence", body))
     head = '<h2 id="checks">Checks</h2>' + (table(checks, ["study", "name", "value", "tolerance", "passed"])
                                              if checks else '<p class="note">no checks</p>')
     head += f'<p class="note">machine {html.escape(summary["machine"])}; engine {html.escape(capabilities)}</p>'
@@ -130,14 +158,19 @@ def report_step(html_out: str, summary_out: str, title: str, binary: str, templa
                 orders: str | None = None, pareto: str | None = None, convergence: str | None = None,
                 stability: str | None = None, drift: str | None = None, drift_plot: str | None = None,
                 hardcases: str | None = None, fig7: str | None = None, speedups: str | None = None,
-                fig7_plot: str | None = None) -> None:
+                fig7_plot: str | None = None, griffith: str | None = None, griffith_fits: str | None = None,
+                griffith_sizes: str | None = None, griffith_checks: str | None = None, griffith_plot: str | None = None,
+                rate: str | None = None, rate_checks: str | None = None, rate_plot: str | None = None) -> None:
     """Rule ``studies_report``."""
     from imagemech.studies.engine import probe
 
     given = {k: v for k, v in dict(accuracy=accuracy, accuracy_meta=list(accuracy_meta), recommended=recommended,
                                    orders=orders, pareto=pareto, convergence=convergence, stability=stability,
                                    drift=drift, drift_plot=drift_plot, hardcases=hardcases, fig7=fig7,
-                                   speedups=speedups, fig7_plot=fig7_plot).items() if v}
+                                   speedups=speedups, fig7_plot=fig7_plot, griffith=griffith,
+                                   griffith_fits=griffith_fits, griffith_sizes=griffith_sizes,
+                                   griffith_checks=griffith_checks, griffith_plot=griffith_plot, rate=rate,
+                                   rate_checks=rate_checks, rate_plot=rate_plot).items() if v}
     caps = probe(binary)
     engine = (f"{caps.version}; backends {', '.join(caps.backends)}; CUDA devices {caps.cuda_devices}; precisions "
               + ", ".join(f"{p} {'yes' if ok else 'unsupported'}" for p, ok in caps.precisions.items()))

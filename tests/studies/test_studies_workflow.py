@@ -78,7 +78,9 @@ def test_lint_and_dry_run_of_the_studies_config(tmp_path):
     counts = dict(re.findall(r"^(study_\w+|studies_report)\s+(\d+)$", res.stdout, re.MULTILINE))
     assert counts == {"study_accuracy": "3", "study_accuracy_table": "1", "study_stability": "1", "study_drift": "2",
                       "study_drift_table": "1", "study_hardcase": "8", "study_hardcases_table": "1",
-                      "study_fig7": "7", "study_fig7_table": "1", "studies_report": "1"}, res.stdout[-2000:]
+                      "study_fig7": "7", "study_fig7_table": "1", "study_griffith_plate": "9",
+                      "study_griffith_sizes": "1", "study_griffith_table": "1", "study_rate_run": "5",
+                      "study_rate_table": "1", "studies_report": "1"}, res.stdout[-2000:]
     assert "lammps " not in res.stdout and "rule culsm:" not in res.stdout  # only the scenes' scene.json
 
 

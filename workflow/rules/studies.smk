@@ -275,3 +275,149 @@ localrules:
     study_drift_table,
     study_hardcases_table,
     study_fig7_table,
+
+
+# Griffith's centre-cracked plates (imagemech.studies.griffith) and rate independence
+# (imagemech.studies.rate): quasi-static loading to failure, one job per engine run.
+GRIFFITH_PLATES = studies_config.griffith_plates(STUDIES)
+RATE_PROTOCOLS = studies_config.rate_protocols(STUDIES)
+
+
+rule study_griffith_plate:
+    input:
+        binary=ENGINE,
+    output:
+        result=f"{SR}/griffith/{{plate}}.json",
+        curve=f"{SR}/griffith/{{plate}}_curve.csv",
+    log:
+        f"{LOGS}/studies/griffith_{{plate}}.log",
+    benchmark:
+        f"{BENCHMARKS}/studies/griffith_{{plate}}.tsv"
+    params:
+        settings=STUDIES["griffith"],
+        plate=lambda wildcards: wildcards.plate,
+    wildcard_constraints:
+        plate="|".join(re.escape(p) for p in GRIFFITH_PLATES),
+    threads: 1
+    resources:
+        mem_mb=resources("study_griffith_plate", "mem_mb", 2000),
+        runtime=resources("study_griffith_plate", "runtime", 30),
+    conda:
+        ENV
+    script:
+        "../scripts/study_griffith_plate.py"
+
+
+rule study_griffith_sizes:
+    output:
+        sizes=f"{SR}/griffith/sizes.csv",
+    log:
+        f"{STUDY_LOGS}/griffith_sizes.log",
+    benchmark:
+        f"{STUDY_BENCHMARKS}/griffith_sizes.tsv"
+    params:
+        settings=STUDIES["griffith"],
+    threads: 1
+    resources:
+        mem_mb=resources("study_griffith_sizes", "mem_mb", 4000),
+        runtime=resources("study_griffith_sizes", "runtime", 10),
+    conda:
+        ENV
+    script:
+        "../scripts/study_griffith_sizes.py"
+
+
+rule study_griffith_table:
+    input:
+        results=[f"{SR}/griffith/{p}.json" for p in GRIFFITH_PLATES],
+        curves=[f"{SR}/griffith/{p}_curve.csv" for p in GRIFFITH_PLATES],
+        sizes=f"{SR}/griffith/sizes.csv",
+    output:
+        table=f"{SR}/griffith/table.csv",
+        fits_out=f"{SR}/griffith/fits.csv",
+        curves_out=f"{SR}/griffith/curves.csv",
+        checks_out=f"{SR}/griffith/checks.csv",
+        plot=f"{SR}/griffith/griffith.png",
+    log:
+        f"{STUDY_LOGS}/griffith_table.log",
+    benchmark:
+        f"{STUDY_BENCHMARKS}/griffith_table.tsv"
+    params:
+        settings=STUDIES["griffith"],
+    threads: 1
+    resources:
+        mem_mb=resources("study_griffith_table", "mem_mb", 1000),
+        runtime=resources("study_griffith_table", "runtime", 5),
+    conda:
+        ENV
+    script:
+        "../scripts/study_griffith_table.py"
+
+
+rule study_rate_run:
+    input:
+        binary=ENGINE,
+    output:
+        result=f"{SR}/rate/{{protocol}}.json",
+        curve=f"{SR}/rate/{{protocol}}_curve.csv",
+    log:
+        f"{LOGS}/studies/rate_{{protocol}}.log",
+    benchmark:
+        f"{BENCHMARKS}/studies/rate_{{protocol}}.tsv"
+    params:
+        settings=STUDIES["rate"],
+        protocol=lambda wildcards: wildcards.protocol,
+    wildcard_constraints:
+        protocol="|".join(re.escape(p) for p in RATE_PROTOCOLS),
+    threads: 1
+    resources:
+        mem_mb=resources("study_rate_run", "mem_mb", 2000),
+        runtime=resources("study_rate_run", "runtime", 30),
+    conda:
+        ENV
+    script:
+        "../scripts/study_rate_run.py"
+
+
+rule study_rate_table:
+    input:
+        results=[f"{SR}/rate/{p}.json" for p in RATE_PROTOCOLS],
+        curves=[f"{SR}/rate/{p}_curve.csv" for p in RATE_PROTOCOLS],
+    output:
+        table=f"{SR}/rate/table.csv",
+        curves_out=f"{SR}/rate/curves.csv",
+        checks_out=f"{SR}/rate/checks.csv",
+        plot=f"{SR}/rate/rate.png",
+    log:
+        f"{STUDY_LOGS}/rate_table.log",
+    benchmark:
+        f"{STUDY_BENCHMARKS}/rate_table.tsv"
+    params:
+        settings=STUDIES["rate"],
+    threads: 1
+    resources:
+        mem_mb=resources("study_rate_table", "mem_mb", 1000),
+        runtime=resources("study_rate_table", "runtime", 5),
+    conda:
+        ENV
+    script:
+        "../scripts/study_rate_table.py"
+
+
+rule study_griffith:
+    input:
+        f"{SR}/griffith/table.csv",
+        f"{SR}/griffith/griffith.png",
+
+
+rule study_rate:
+    input:
+        f"{SR}/rate/table.csv",
+        f"{SR}/rate/rate.png",
+
+
+localrules:
+    study_griffith,
+    study_rate,
+    study_griffith_table,
+    study_rate_table,

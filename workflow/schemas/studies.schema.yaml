@@ -11,7 +11,7 @@ default: {}
 properties:
   run:
     type: array
-    items: {type: string, enum: [accuracy, stability, drift, hardcases, fig7]}
+    items: {type: string, enum: [accuracy, stability, drift, hardcases, fig7, griffith, rate]}
     uniqueItems: true
     description: The studies to run (target `studies`); empty runs none.
     default: []
@@ -208,3 +208,100 @@ properties:
         type: [string, "null"]
         description: CSV of GPU-machine records (imagemech.studies.fig7.RECORD_COLUMNS), relative to the repository; null for none.
         default: bench/results/fig7_gpu.csv
+  griffith:
+    type: object
+    description: >
+      Centre-cracked plates of a homogeneous triangular lattice loaded quasi-statically to failure
+      (imagemech.studies.griffith); the failure stress against the crack length, K_IC against sqrt(E G).
+    additionalProperties: false
+    default: {}
+    properties:
+      nx: {type: integer, minimum: 8, description: "Particles per row; W = (nx - 1/2) a.", default: 80}
+      aspect: {type: number, minimum: 0.5, description: H / W (the rows follow; an even number)., default: 1.5}
+      a: {type: number, exclusiveMinimum: 0, description: Lattice spacing (= R0)., default: 1.0}
+      k: {type: number, exclusiveMinimum: 0, description: Spring constant K., default: 1.0}
+      eps_c: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.5, description: "Breaking strain: RC = a (1 + eps_c).", default: 0.01}
+      cracks:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, maximum: 0.7}
+        minItems: 2
+        uniqueItems: true
+        description: Crack lengths 2c / W (each rounded to an odd number of cut springs, 2c = n a / 2).
+        default: [0.1, 0.2, 0.3, 0.4]
+      policies:
+        type: array
+        items: {type: string, enum: [one, all]}
+        minItems: 1
+        uniqueItems: true
+        description: Breaking policies (min_modify break); every crack runs with each, the first is the one fitted.
+        default: [one, all]
+      ftol_fraction: {type: number, exclusiveMinimum: 0, description: FTOL as a fraction of the breaking force K (RC - R0)., default: 1.0e-5}
+      maxiter: {type: integer, minimum: 100, description: FIRE iterations per relaxation at most., default: 200000}
+      increments_to_failure: {type: integer, minimum: 10, description: Load increments up to the linear first-break prediction (the peak's resolution)., default: 200}
+      overshoot: {type: number, minimum: 1.05, description: Increments run up to this x the prediction (halt failure ends them sooner)., default: 1.5}
+      halt: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: halt failure FRACTION., default: 0.5}
+      modulus_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: The uncracked plate is loaded to this x its first-break load., default: 0.2}
+      modulus_increments: {type: integer, minimum: 1, default: 5}
+      correction:
+        type: string
+        enum: [tada, feddersen, none]
+        description: Finite-width correction F(2c/W) of the fit and the claims (all three are tabled).
+        default: tada
+      size_series:
+        type: array
+        items: {type: integer, minimum: 8}
+        description: Widths nx of the self-similar plates solved linearly (the toughness at large c / a); empty for none.
+        default: [20, 40, 80, 160, 320]
+      size_crack: {type: number, exclusiveMinimum: 0, maximum: 0.7, description: 2c / W of the size series., default: 0.2}
+      tolerance: {type: number, exclusiveMinimum: 0, description: "The claim checked: |K_IC / sqrt(E G) - 1| <= tolerance.", default: 0.1}
+      slope_tolerance: {type: number, exclusiveMinimum: 0, description: "The claim checked: |slope / (-1/2) - 1| <= slope_tolerance.", default: 0.1}
+  rate:
+    type: object
+    description: >
+      Dynamic loading (run, constant-velocity grips, light damping) of a notched composite at falling
+      strain rates against its quasi-static curve (imagemech.studies.rate).
+    additionalProperties: false
+    default: {}
+    properties:
+      nx: {type: integer, minimum: 8, description: Particles per row., default: 40}
+      aspect: {type: number, minimum: 0.5, description: H / W., default: 1.0}
+      a: {type: number, exclusiveMinimum: 0, default: 1.0}
+      notch: {type: number, exclusiveMinimum: 0, maximum: 0.7, description: Edge crack depth / W (from the left edge, middle row line)., default: 0.25}
+      inclusion_radius: {type: number, exclusiveMinimum: 0, description: Radius of the soft discs (phase 2) in a., default: 3.0}
+      inclusion_fraction: {type: number, minimum: 0, maximum: 0.5, description: Area fraction of the discs., default: 0.2}
+      seed: {type: integer, minimum: 0, default: 1}
+      springs:
+        type: object
+        description: "Per phase pair ('1-1', '1-2', '2-2'): {k, eps_c}; R0 = a, RC = a (1 + eps_c)."
+        propertyNames: {pattern: "^[12]-[12]$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [k, eps_c]
+          properties:
+            k: {type: number, exclusiveMinimum: 0}
+            eps_c: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.5}
+        default: {"1-1": {k: 1.0, eps_c: 0.01}, "1-2": {k: 0.3, eps_c: 0.02}, "2-2": {k: 0.1, eps_c: 0.05}}
+      damping: {type: number, minimum: 0, description: damp GAMMA of the dynamic runs., default: 0.01}
+      dt_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: dt as a fraction of the engine's stability estimate., default: 0.1}
+      rates:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        uniqueItems: true
+        description: Strain rates of the dynamic runs (per time unit).
+        default: [1.0e-4, 1.0e-5, 1.0e-6]
+      final_strain: {type: number, exclusiveMinimum: 0, description: Every run stops here at the latest (halt failure sooner)., default: 0.012}
+      halt: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: halt failure FRACTION., default: 0.2}
+      thermo_rows: {type: integer, minimum: 10, description: Thermo rows of a dynamic run up to final_strain., default: 2000}
+      increments: {type: integer, minimum: 10, description: Quasi-static load increments up to final_strain., default: 2400}
+      ftol_fraction: {type: number, exclusiveMinimum: 0, description: FTOL as a fraction of the smallest breaking force., default: 1.0e-5}
+      maxiter: {type: integer, minimum: 100, default: 200000}
+      fit_window:
+        type: array
+        items: {type: number, minimum: 0}
+        minItems: 2
+        maxItems: 2
+        description: The modulus is fitted over this range x the quasi-static peak strain.
+        default: [0.1, 0.5]
+      tolerance: {type: number, exclusiveMinimum: 0, description: "The claim checked: modulus and peak at the slowest rate within this of the quasi-static ones.", default: 0.01}
