@@ -113,6 +113,88 @@ scenes:
     notches:
       - {kind: edge, edge: bottom, depth: 200, width: 20}
 
+  # The same seven composites loaded quasi-statically (README, "Quasi-static or dynamic loading"):
+  # same geometry, springs and seeds, grips moved in increments of 5e-4 in grip strain with free
+  # transverse grips and each increment relaxed by FIRE, as the default composite
+  # (config/config.yaml); failure at 20% of the peak, the run halted at 15%. They give the
+  # modulus, strength and fracture energy against the area ratio (RESULTS/sweep/area_ratio.csv and
+  # area_ratio.png: the rule area_ratio gathers quasi-static scenes named PREFIX_rhoVALUE). No
+  # LAMMPS twin and no fields: the twins and figures of the paper are the dynamic scenes' above.
+  # Cost, measured on a 2-core VM (CPU backend, 2 threads): poisson_qs_rho1.0 (about 12k
+  # particles) relaxed its first 8 increments (elastic branch, ~300 FIRE iterations each) in
+  # 1.5 min; the first breaks at grip strain ~0.004 start avalanches of 15k-45k FIRE iterations
+  # per relaxation, and 13 increments took 8.5 min (the cores shared with a reduced run for part
+  # of it). The whole run was not timed: expect tens of minutes for rho 1.0 and hours for the
+  # seven together (cost grows with particles x gauge length). A reduced run (rho 1.0 and 1.5 at
+  # 400 x 400 and 490 x 490, radius 20, 1 thread) took 1.6 and 3.5 min, every property determined.
+  poisson_qs_rho1.0: &quasistatic
+    <<: *composite
+    description: Poisson composite, area ratio 1.0 (1000 x 1000), quasi-static, transverse-free grips.
+    generator:
+      name: poisson-composite
+      params: {lx: 1000, ly: 1000, radius: 50, area_fraction: 0.3, seed: 1}
+    notches:
+      - {kind: edge, edge: bottom, depth: 100, width: 20}
+    loading: {mode: quasistatic, axis: x, strain_rate: 1.0e-6, strain_step: 5.0e-4, final_strain: 0.08,
+              transverse: free, halt_failure: 0.15}
+    analysis: {failure_fraction: 0.2, poisson_strain: 0.0025}
+    outputs: {}              # no twin, no fields: dumps every 5 increments for Poisson's ratio
+    checks: {}               # the modulus bounds are checked unasked
+
+  poisson_qs_rho1.5:
+    <<: *quasistatic
+    description: Poisson composite, area ratio 1.5 (1220 x 1220), quasi-static, transverse-free grips.
+    generator:
+      name: poisson-composite
+      params: {lx: 1220, ly: 1220, radius: 50, area_fraction: 0.3, seed: 2}
+    notches:
+      - {kind: edge, edge: bottom, depth: 122, width: 20}
+
+  poisson_qs_rho2.0:
+    <<: *quasistatic
+    description: Poisson composite, area ratio 2.0 (1410 x 1410), quasi-static, transverse-free grips.
+    generator:
+      name: poisson-composite
+      params: {lx: 1410, ly: 1410, radius: 50, area_fraction: 0.3, seed: 3}
+    notches:
+      - {kind: edge, edge: bottom, depth: 141, width: 20}
+
+  poisson_qs_rho2.5:
+    <<: *quasistatic
+    description: Poisson composite, area ratio 2.5 (1580 x 1580), quasi-static, transverse-free grips.
+    generator:
+      name: poisson-composite
+      params: {lx: 1580, ly: 1580, radius: 50, area_fraction: 0.3, seed: 4}
+    notches:
+      - {kind: edge, edge: bottom, depth: 158, width: 20}
+
+  poisson_qs_rho3.0:
+    <<: *quasistatic
+    description: Poisson composite, area ratio 3.0 (1730 x 1730), quasi-static, transverse-free grips.
+    generator:
+      name: poisson-composite
+      params: {lx: 1730, ly: 1730, radius: 50, area_fraction: 0.3, seed: 5}
+    notches:
+      - {kind: edge, edge: bottom, depth: 173, width: 20}
+
+  poisson_qs_rho3.5:
+    <<: *quasistatic
+    description: Poisson composite, area ratio 3.5 (1870 x 1870), quasi-static, transverse-free grips.
+    generator:
+      name: poisson-composite
+      params: {lx: 1870, ly: 1870, radius: 50, area_fraction: 0.3, seed: 6}
+    notches:
+      - {kind: edge, edge: bottom, depth: 187, width: 20}
+
+  poisson_qs_rho4.0:
+    <<: *quasistatic
+    description: Poisson composite, area ratio 4.0 (2000 x 2000), quasi-static, transverse-free grips.
+    generator:
+      name: poisson-composite
+      params: {lx: 2000, ly: 2000, radius: 50, area_fraction: 0.3, seed: 7}
+    notches:
+      - {kind: edge, edge: bottom, depth: 200, width: 20}
+
 bench:
   scenes: [poisson_rho1.0, poisson_rho1.5, poisson_rho2.0, poisson_rho2.5, poisson_rho3.0, poisson_rho3.5, poisson_rho4.0]
   culsm_backends: [cpu, cuda]

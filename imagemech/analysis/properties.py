@@ -152,7 +152,8 @@ def longitudinal_wave_speed(data: LatticeData, stiffness: Mapping[int, float], a
 
 
 DEFAULT_MIN_FIT_R2 = 0.9  # the schema's default of analysis.min_fit_r2
-# The scene's own (LAMMPS lj-like) units, named as such: no calibration to physical units is applied.
+# The scene's own (LAMMPS lj-like) units, named as such; a scene with a ``units`` section also
+# reports them in MPa, MJ/m^3 and J/m^2 (imagemech.pipeline.units, properties_table's ``physical``).
 ENERGY = "model units (energy/length^2)"
 ENERGY_PER_LENGTH = "model units (energy/length)"
 
@@ -540,11 +541,15 @@ def bounds_check(modulus: float | None, upper: float, lower: float, note: str | 
     return check
 
 
-def properties_table(props: MaterialProperties, provenance: dict[str, str]) -> pd.DataFrame:
+def properties_table(props: MaterialProperties, provenance: dict[str, str],
+                     physical: Mapping[str, tuple[float, str]] | None = None) -> pd.DataFrame:
     """One row per property: quantity, value, unit, note, definition, then one column per
     provenance key.
 
     A quantity not determined has an empty value and its reason in ``note`` (empty otherwise).
+    ``physical`` (a calibrated scene: quantity -> (physical value per model unit, unit)) puts the
+    physical value and unit in ``value`` and ``unit``, and the model ones in ``model_value`` and
+    ``model_unit``; quantities it does not name (strains, R^2, Poisson's ratio) are unchanged.
     """
     fields = asdict(props)
     text = definitions(props.loading)
@@ -553,8 +558,13 @@ def properties_table(props: MaterialProperties, provenance: dict[str, str]) -> p
         note = fields.get(MaterialProperties.NOTES.get(name, ""))
         if fields[name] is not None and note and note.startswith("not determined"):
             note = ""  # the reason of another quantity sharing the note (the intercept of a rejected fit)
-        rows.append({"quantity": name, "value": fields[name], "unit": MaterialProperties.UNITS[name],
-                     "note": note or "", "definition": text[name]})
+        row = {"quantity": name, "value": fields[name], "unit": MaterialProperties.UNITS[name],
+               "note": note or "", "definition": text[name]}
+        if physical is not None:
+            factor, unit = physical.get(name, (1.0, row["unit"]))
+            row.update(value=None if fields[name] is None else fields[name] * factor, unit=unit,
+                       model_value=fields[name], model_unit=MaterialProperties.UNITS[name])
+        rows.append(row)
     df = pd.DataFrame(rows)
     for k, v in provenance.items():
         df[k] = v

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import logging
 import math
 import re
 from collections.abc import Iterator, Sequence
@@ -20,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+log = logging.getLogger(__name__)
 REPO_ROOT = Path(__file__).resolve().parents[2]
 SCHEMA = REPO_ROOT / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -222,6 +224,8 @@ def strain_per_step(scene: Mapping[str, Any]) -> float:
 
 
 def _check_lattice(name: str, s: Mapping[str, Any], images: Mapping[str, Any]) -> None:
+    from imagemech.pipeline.units import check_units
+
     at = f"scenes.{name}"
     if ("generator" in s) == ("image" in s):
         raise ConfigError(f"{at}: a lattice scene needs exactly one of 'generator' and 'image'")
@@ -246,6 +250,7 @@ def _check_lattice(name: str, s: Mapping[str, Any], images: Mapping[str, Any]) -
     if window is not None and not window[0] < window[1]:
         raise ConfigError(f"{at}.analysis.fit_window: needs lo < hi, got {window}")
     _check_loading(at, s)
+    check_units(at, s)
     if s["checks"]["oscillator_error"] is not None:
         raise ConfigError(f"{at}.checks.oscillator_error: only an oscillator scene has it")
     if s["checks"]["energy_rel_diff"] is not None and not s["outputs"]["lammps_twin"]:
@@ -272,8 +277,8 @@ def _check_loading(at: str, s: Mapping[str, Any]) -> None:
 
 def _check_oscillator(name: str, s: Mapping[str, Any]) -> None:
     at = f"scenes.{name}"
-    for key in ("generator", "image"):
-        if key in s:
+    for key in ("generator", "image", "units"):
+        if s.get(key) is not None:
             raise ConfigError(f"{at}.{key}: an oscillator scene has no {key}")
     if s["outputs"]["lammps_twin"]:
         raise ConfigError(f"{at}.outputs.lammps_twin: the oscillator is checked against the analytic solution, not LAMMPS")
@@ -359,6 +364,8 @@ def resolve_backend(scene: Mapping[str, Any], engine: Mapping[str, Any], gpu_pre
 
 def make_plan(cfg: dict[str, Any], gpu_present: bool = False) -> Plan:
     """Expand the sweep, check the config and decide what runs; ``cfg`` must be validated."""
+    from imagemech.pipeline.units import apply_units, poisson_notes
+
     cfg = copy.deepcopy(cfg)
     scenes: dict[str, dict[str, Any]] = dict(cfg["scenes"])
     points: list[SweepPoint] = []
@@ -378,6 +385,13 @@ def make_plan(cfg: dict[str, Any], gpu_present: bool = False) -> Plan:
             raise _grid_error(exc, cfg["sweep"], points) from None
         scenes.update(swept)
     check(cfg, scenes)
+    notes = []
+    for n, s in list(scenes.items()):
+        if s["kind"] == "lattice" and s.get("units") is not None:
+            scenes[n] = apply_units(s)
+            notes += poisson_notes(n, s)
+    for note in notes:
+        log.warning("%s", note)
     lattice = tuple(n for n, s in scenes.items() if s["kind"] == "lattice")
     osc = tuple(n for n, s in scenes.items() if s["kind"] == "oscillator")
     segmented = tuple(n for n in lattice if "image" in scenes[n])
@@ -386,7 +400,8 @@ def make_plan(cfg: dict[str, Any], gpu_present: bool = False) -> Plan:
     backend, gpu = {}, {}
     for n, s in scenes.items():
         backend[n], gpu[n] = resolve_backend(s, cfg["engine"], gpu_present)
-    variants, notes = bench_variants(cfg["bench"], gpu_present)
+    variants, bench_notes = bench_variants(cfg["bench"], gpu_present)
+    notes += bench_notes
     bench = tuple((n, v) for n in cfg["bench"]["scenes"] for v in variants)
     return Plan(
         scenes=scenes, images=images, lattice=lattice, oscillators=osc, segmented=segmented,

@@ -293,6 +293,7 @@ def properties_step(scene_json: str, thermo: str, initial: str, final: str, dump
     from imagemech.analysis.tables import provenance, write_table
     from imagemech.io.datafile import read_data
     from imagemech.io.thermo import read_culsm_thermo
+    from imagemech.pipeline.units import physical_scales
 
     analysis = load_analysis(scene_json)
     scene = load_scene(scene_json)
@@ -317,8 +318,11 @@ def properties_step(scene_json: str, thermo: str, initial: str, final: str, dump
     run_doc = json.loads(Path(run).read_text(encoding="utf-8"))
     prov = provenance(culsm=run_doc.get("provenance", ""), data_sha256=_sha256(initial),
                       seeds=json.dumps(analysis.get("seeds", {}), sort_keys=True))
-    df = properties_table(props, {"scene": analysis["name"], **prov})
+    physical = physical_scales(analysis.get("units"))
+    df = properties_table(props, {"scene": analysis["name"], **prov}, physical)
     df["crack_length"] = length
+    if physical is not None:
+        df["crack_length_um"] = length * float(analysis["units"]["length_um"])
     write_table(df, table)
     write_table(pd.DataFrame({"step": curve.step, "strain": curve.strain, "stress": curve.stress}), curve_table)
     curve_figure(curve, window, slope, icpt, props, plot, ref, bounds)
@@ -331,10 +335,19 @@ def properties_step(scene_json: str, thermo: str, initial: str, final: str, dump
            "natoms": analysis["natoms"], "nbonds": analysis["nbonds"], "steps_run": int(th["step"].iloc[-1]),
            "halted": bool(run_doc.get("halted")), "final_strain": float(curve.strain[-1]),
            "loading": props.loading, "poisson": {k: v for k, v in nu.items() if k not in props.__dict__},
-           "relaxation": relaxation_summary(th), "check": check,
+           "relaxation": relaxation_summary(th), "check": check, "units": units_doc(analysis, physical),
            "checks": [c for c in (check, bcheck) if c is not None]}
     # allow_nan=False: a quantity not measured is null with a note, and a NaN left anywhere stops here
     Path(result).write_text(json.dumps(doc, indent=2, default=float, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def units_doc(analysis: Mapping[str, Any], physical: Mapping[str, tuple[float, str]] | None) -> dict[str, Any] | None:
+    """properties.json's ``units``: the calibration's scale factors and each quantity's physical
+    unit and scale (None: model units)."""
+    if physical is None:
+        return None
+    return {"calibration": dict(analysis["units"]),
+            "quantities": {q: {"unit": unit, "per_model_unit": factor} for q, (factor, unit) in physical.items()}}
 
 
 def _crack_pattern(analysis: Mapping[str, Any], scene, data0, dumps: str, th: pd.DataFrame, curve,

@@ -23,6 +23,7 @@ import pandas as pd
 from imagemech.analysis.properties import MaterialProperties, definitions
 from imagemech.pipeline.config import strain_label
 from imagemech.pipeline.layout import Layout
+from imagemech.pipeline.sweep import area_ratio_points
 
 REPORT_TEMPLATE = Path(__file__).resolve().parents[2] / "reports" / "template.html"
 
@@ -88,6 +89,7 @@ def properties_html(props: Mapping[str, Any], run: Mapping[str, Any]) -> str:
     determined" with its reason."""
     p = props["properties"]
     text = definitions(props.get("loading") or p.get("loading") or "dynamic")
+    scales = (props.get("units") or {}).get("quantities", {})
     shown: set[str] = set()
 
     def row(quantity: str, value: Any, note_key: str | None = None, definition: str = "") -> dict[str, Any]:
@@ -104,7 +106,8 @@ def properties_html(props: Mapping[str, Any], run: Mapping[str, Any]) -> str:
         shown.add(note)
         return {"quantity": quantity, "value": value, "note": note, "definition": definition}
 
-    rows = [row(k.replace("_", " "), p[k], MaterialProperties.NOTES.get(k), text.get(k, ""))
+    rows = [{**row(k.replace("_", " "), _physical(p[k], k, scales), MaterialProperties.NOTES.get(k), text.get(k, "")),
+             "unit": _unit(k, scales)}
             for k in PROPERTY_ROWS if k in p]  # a properties.json from before a quantity existed lacks it
     ratio = row("modulus / (2 K11 / sqrt 3)", props["modulus_ratio"])
     if props["modulus_ratio"] is None and props["modulus_reference"] is not None:
@@ -112,12 +115,13 @@ def properties_html(props: Mapping[str, Any], run: Mapping[str, Any]) -> str:
     rows.append(ratio)
     bounds = props.get("modulus_bounds")
     if bounds:
-        rows += [row("affine upper bound 2 K_mean / sqrt 3", bounds["upper"],
+        rows += [{**r, "unit": MaterialProperties.UNITS["youngs_modulus"]} for r in (
+                 row("affine upper bound 2 K_mean / sqrt 3", bounds["upper"],
                      definition="modulus if every spring were strained as in a homogeneous lattice (K_mean: mean "
                                 "spring constant of the gauge)"),
                  row("softest phase 2 K_min / sqrt 3", bounds["lower"],
                      definition="modulus of a lattice of the softest springs only (a floor for a specimen without "
-                                "large voids)")]
+                                "large voids)"))]
     rows += [row("springs broken at the end", props["broken_final"]),
              row("increments run" if props.get("loading") == "quasistatic" else "steps run", props["steps_run"])]
     relax = props.get("relaxation")
@@ -126,8 +130,35 @@ def properties_html(props: Mapping[str, Any], run: Mapping[str, Any]) -> str:
                  row("increments not relaxed to FTOL", relax["unconverged_increments"],
                      definition="relaxations stopped by MAXITER instead (0: every row is an equilibrium)")]
     rows.append(row(f"CuLSM wall time ({run['backend']}), s", run["wall_s"]))
-    cols = ["quantity", "value"] + (["note"] if any(r["note"] for r in rows) else []) + ["definition"]
+    for r in rows:
+        r.setdefault("unit", "")
+    cols = ["quantity", "value", "unit"] + (["note"] if any(r["note"] for r in rows) else []) + ["definition"]
     return table(rows, cols)
+
+
+def _physical(value: Any, quantity: str, scales: Mapping[str, Mapping[str, Any]]) -> Any:
+    """A model-unit value in the calibrated scene's physical unit (unchanged without one)."""
+    if quantity not in scales or value is None or not np.isfinite(value):
+        return value
+    return value * float(scales[quantity]["per_model_unit"])
+
+
+def _unit(quantity: str, scales: Mapping[str, Mapping[str, Any]]) -> str:
+    if quantity in scales:
+        return str(scales[quantity]["unit"])
+    return MaterialProperties.UNITS.get(quantity, "")
+
+
+def units_note(props: Mapping[str, Any]) -> str | None:
+    """The calibration a scene's properties are reported in (None: model units)."""
+    units = props.get("units")
+    if not units:
+        return None
+    cal = units["calibration"]
+    return (f"Physical units (scene key units): one model length is {cal['length_um']:g} um, one model stress "
+            f"{cal['stress_MPa']:.4g} MPa, one model energy per length {cal['fracture_energy_J_m2']:.4g} J/m^2; "
+            "moduli and strengths in MPa, toughness in MJ/m^3, fracture energies in J/m^2. The modulus checks "
+            "and bounds stay in model units.")
 
 
 def lattice_section(name: str, info: Mapping[str, Any], lay: Layout, summary: dict[str, Any]) -> str:
@@ -159,6 +190,9 @@ def lattice_section(name: str, info: Mapping[str, Any], lay: Layout, summary: di
     out.append(img(lay.stage("properties", "crack.png", name),
                    f"crack pattern at grip strain {fmt(props['crack']['strain'])} (cf. paper Fig. 5)"))
     out.append(properties_html(props, run))
+    if units_note(props):
+        out.append(f'<p class="note">{html.escape(units_note(props) or "")}</p>')
+        s["units"] = props["units"]
     if props["properties"]["youngs_modulus"] is None and props.get("loading") != "quasistatic":
         out.append('<p class="note">Young\'s modulus ' + html.escape(_note(props["properties"], "modulus_note"))
                    + ". A poor or negative fit usually means the clamp reaction is dominated by stress waves (a "
@@ -233,6 +267,17 @@ def sweep_section(lay: Layout, summary: dict[str, Any]) -> str:
     return img(lay.sweep("sweep.png"), "properties over the grid", wide=True) + table(df)
 
 
+def area_ratio_section(lay: Layout, summary: dict[str, Any]) -> str:
+    df = pd.read_csv(lay.sweep("area_ratio.csv"))
+    summary["area_ratio"] = df.to_dict("records")  # empty cells (not determined) become null in report_step
+    cols = [c for c in ("scene", "rho_A", "natoms", "youngs_modulus", "modulus_note", "tensile_strength",
+                        "fracture_energy", "toughness", "failure_strain", "poissons_ratio", "modulus_ratio",
+                        "broken_final", "halted") if c in df.columns]
+    return ('<div style="display:flex;gap:1em;align-items:flex-start;flex-wrap:wrap">'
+            f'<div>{img(lay.sweep("area_ratio.png"), "modulus, tensile strength and fracture energy against the area ratio")}</div>'
+            f'<div>{table(df, cols)}</div></div>')
+
+
 def provenance_section(prov: Mapping[str, Any]) -> str:
     rows = [{"item": "commit", "value": f"{prov['git']['commit']} ({prov['git']['modified_files']} modified files)"},
             {"item": "culsm", "value": (prov["culsm"]["version"] or "").replace("\n", "; ")},
@@ -266,6 +311,8 @@ def build(results: str, plan: Mapping[str, Any], provenance: str, title: str,
         sections.append(("bench", "Wall time", bench_section(lay, summary)))
     if plan.get("sweep"):
         sections.append(("sweep", "Sweep", sweep_section(lay, summary)))
+    if plan.get("area_ratio"):
+        sections.append(("area-ratio", "Properties against the area ratio", area_ratio_section(lay, summary)))
     sections.append(("provenance", "Provenance", provenance_section(prov)))
     checks = [{"scene": n, **c} for n, s in summary["scenes"].items() for c in s["checks"]]
     summary["checks"] = checks
@@ -313,4 +360,5 @@ def plan_for_report(plan) -> dict[str, Any]:
                        "twin": n in plan.twins, "fields": [strain_label(e) for e in plan.fields.get(n, ())]}
                    for n, s in plan.scenes.items()},
         "bench": bool(plan.bench), "sweep": plan.has_sweep, "notes": list(plan.notes),
+        "area_ratio": bool(area_ratio_points(plan.scenes)),
     }

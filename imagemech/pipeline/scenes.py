@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 
 from imagemech.analysis.properties import gauge_length, lattice_cross_section, longitudinal_wave_speed
 from imagemech.pipeline.config import dynamic_steps, is_quasistatic, steps_of, strain_label, strain_per_step
+from imagemech.pipeline.units import calibration
 
 if TYPE_CHECKING:
     from imagemech.io.datafile import LatticeData
@@ -221,6 +222,7 @@ def lattice_scene(name: str, cfg: Mapping[str, Any], data: str, springs: str,
         "loading": cfg["loading"]["mode"], "transverse": cfg["loading"]["transverse"], **stiffness,
         "dynamic_steps": dynamic_steps(cfg),
         "poisson_step": (nearest_dump(nu_step, every, steps) or every) if (nu_step is not None and every) else None,
+        "units": calibration(cfg["units"]).as_mapping() if cfg.get("units") is not None else None,
     }
     return {"scene": scene, "analysis": analysis}
 

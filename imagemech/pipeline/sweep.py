@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -28,16 +29,18 @@ def sweep_table(points: Mapping[str, Mapping[str, Any]], results: Sequence[str])
     return pd.DataFrame(rows)
 
 
-def sweep_figure(df: pd.DataFrame, axes_labels: Sequence[str], path: str) -> None:
-    """For each axis with more than one value: mean (and spread over the other axes) of modulus,
-    strength and toughness; a log axis where the values span a decade or more. Points whose
-    modulus was not determined are left out of its mean, and counted in its label."""
+def sweep_figure(df: pd.DataFrame, axes_labels: Sequence[str], path: str,
+                 props: Sequence[str] = ("youngs_modulus", "tensile_strength", "toughness"),
+                 title: str = "Sweep: mean over the other axes, bars from min to max") -> None:
+    """For each axis with more than one value: mean (and spread over the other axes) of ``props``
+    (modulus, strength and toughness unless told); a log axis where the values span a decade or
+    more. Points whose property was not determined are left out of its mean, and counted in its
+    label."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    props = ("youngs_modulus", "tensile_strength", "toughness")
     labels = [a for a in axes_labels if df[a].nunique() > 1] or list(axes_labels[:1])
     fig, axes = plt.subplots(len(props), len(labels), figsize=(3.6 * len(labels), 2.6 * len(props)), squeeze=False)
     for j, label in enumerate(labels):
@@ -58,7 +61,7 @@ def sweep_figure(df: pd.DataFrame, axes_labels: Sequence[str], path: str) -> Non
                 missing = int(df[prop].isna().sum())
                 note = f"\n({missing} of {len(df)} not determined)" if missing else ""
                 ax.set_ylabel(prop.replace("_", " ") + note, fontsize=8)
-    fig.suptitle("Sweep: mean over the other axes, bars from min to max", fontsize=9)
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -72,3 +75,35 @@ def sweep_step(points: Mapping[str, Mapping[str, Any]], axes: Sequence[str], res
     df = sweep_table(points, [str(p) for p in results])
     write_table(df, table)
     sweep_figure(df, list(axes), plot)
+
+
+# --- area-ratio series --------------------------------------------------------------------------
+
+AREA_RATIO_NAME = re.compile(r"^(?P<series>.+)_rho(?P<value>[0-9]+(?:\.[0-9]+)?)$")
+AREA_RATIO_PROPERTIES = ("youngs_modulus", "tensile_strength", "fracture_energy")
+
+
+def area_ratio_points(scenes: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """The quasi-static lattice scenes named ``PREFIX_rhoVALUE`` (VALUE the inclusion area ratio
+    rho_A), as ``{scene: {"rho_A": VALUE, "series": PREFIX}}``; empty unless there are two or
+    more. Dynamic scenes are left out: their modulus is not a material property."""
+    points: dict[str, dict[str, Any]] = {}
+    for name, scene in scenes.items():
+        m = AREA_RATIO_NAME.match(name)
+        loading = scene.get("loading") or {}
+        if m and scene.get("kind", "lattice") == "lattice" and loading.get("mode") == "quasistatic":
+            points[name] = {"rho_A": float(m["value"]), "series": m["series"]}
+    return points if len(points) >= 2 else {}
+
+
+def area_ratio_step(points: Mapping[str, Mapping[str, Any]], results: Sequence[str], table: str,
+                    plot: str) -> None:
+    """Rule ``area_ratio``: modulus, tensile strength and fracture energy (and the other
+    properties in the table) of the quasi-static composites against the area ratio rho_A."""
+    from imagemech.analysis.tables import write_table
+
+    df = sweep_table(points, [str(p) for p in results]).sort_values("rho_A", kind="stable").reset_index(drop=True)
+    write_table(df, table)
+    sweep_figure(df, ["rho_A"], plot, props=AREA_RATIO_PROPERTIES,
+                 title="Quasi-static composites against the inclusion area ratio rho_A "
+                       "(mean over series, bars from min to max)")

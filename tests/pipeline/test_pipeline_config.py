@@ -33,7 +33,7 @@ def test_the_three_configs_validate_and_plan():
     assert set(default.segmented) == {"bone", "elastic"} and default.generated == ("composite",)
     assert set(default.images) == {"bone_ct", "uniform"}
     paper = plans["paper"]
-    assert len(paper.twins) == 7 and len(paper.lattice) == 7
+    assert len(paper.twins) == 7 and len(paper.lattice) == 14  # the seven composites, dynamic and quasi-static
     assert len(plans["sweep"].sweep) == 3 * 2 * 3 * 2 * 2
 
 

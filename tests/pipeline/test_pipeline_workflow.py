@@ -48,7 +48,7 @@ def test_lint_is_clean(name, tmp_path):
 @pytest.mark.parametrize("name, expected", [
     ("config", {"culsm": 4, "lammps": 1, "compare": 1, "fields": 1, "oscillator": 1, "properties": 3,
                 "segment": 2, "image": 2, "bench": 3 * (4 if GPU else 3), "report": 1}),
-    ("paper", {"culsm": 8, "lammps": 7, "compare": 7, "fields": 7, "oscillator": 1, "properties": 7,
+    ("paper", {"culsm": 15, "lammps": 7, "compare": 7, "fields": 7, "oscillator": 1, "properties": 14,
                "bench": 7 * (5 if GPU else 4), "report": 1}),
     ("sweep", {"culsm": 72, "properties": 72, "sweep_table": 1, "report": 1}),
 ])

@@ -34,10 +34,14 @@ def test_the_default_scenes_that_report_properties_are_quasistatic_and_old_confi
     cfg = validated()
     modes = {n: s["loading"]["mode"] for n, s in cfg["scenes"].items() if s["kind"] == "lattice"}
     assert modes == {"composite": "quasistatic", "bone": "quasistatic", "elastic": "quasistatic"}
-    for name in ("paper", "sweep"):  # configs that do not name the mode keep dynamic loading
+    for name in ("paper", "sweep"):  # scenes that do not name the mode keep dynamic loading
         c = validated(name)
-        scenes_ = list(c["scenes"].values()) + ([c["sweep"]["base"]] if c["sweep"] else [])
-        assert {s["loading"]["mode"] for s in scenes_ if s.get("kind", "lattice") == "lattice"} == {"dynamic"}
+        scenes_ = {n: s for n, s in c["scenes"].items() if s.get("kind", "lattice") == "lattice"}
+        if c["sweep"]:
+            scenes_["sweep base"] = c["sweep"]["base"]
+        quasistatic = {n for n, s in scenes_.items() if s["loading"]["mode"] == "quasistatic"}
+        # the paper's quasi-static variant of its seven composites names the mode; the rest do not
+        assert quasistatic == ({f"poisson_qs_rho{r:.1f}" for r in (1, 1.5, 2, 2.5, 3, 3.5, 4)} if name == "paper" else set())
     load_ = cfg["scenes"]["elastic"]["loading"]
     assert (load_["maxiter"], load_["break_policy"], load_["ftol"]) == (100000, "one", None)
 

@@ -333,6 +333,32 @@ $defs:
         default: []
         items:
           $ref: "#/$defs/spring"
+      units:
+        type: [object, "null"]
+        description: >
+          Physical units (docs/workflow.md "Physical units", docs/validation.md) - the springs of
+          each listed phase are calibrated from its Young's modulus and its fracture energy or
+          tensile strength (triangular nearest-neighbour lattice), and the properties are
+          reported in MPa, MJ/m^3 and J/m^2. Null - model units throughout.
+        default: null
+        additionalProperties: false
+        required: [length_um, thickness_um, phases]
+        properties:
+          length_um: {type: number, exclusiveMinimum: 0, description: "Micrometres per model length unit (an image scene - the pixel size in micrometres over image.pixel_size)."}
+          thickness_um: {type: number, exclusiveMinimum: 0, description: Out-of-plane thickness of the specimen in micrometres (a 2D stress over it is the 3D stress).}
+          phases:
+            type: object
+            description: "By phase number of the model (1, 2, ...; void phases removed and the rest renumbered) - {youngs_modulus_GPa, and fracture_energy_J_m2 or tensile_strength_MPa[, poissons_ratio]}."
+            minProperties: 1
+            additionalProperties:
+              type: object
+              additionalProperties: false
+              required: [youngs_modulus_GPa]
+              properties:
+                youngs_modulus_GPa: {type: number, exclusiveMinimum: 0, description: Young's modulus in GPa.}
+                fracture_energy_J_m2: {type: number, exclusiveMinimum: 0, description: "Fracture energy in J/m^2 (give it or tensile_strength_MPa) - the springs' energy a straight crack normal to the loading axis cuts."}
+                tensile_strength_MPa: {type: number, exclusiveMinimum: 0, description: "Tensile strength in MPa (give it or fracture_energy_J_m2) - the breaking strain is sigma_t / E (axis x; 2 sigma_t / (3 E) for axis y)."}
+                poissons_ratio: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 0.5, description: "Not honoured - a central-force triangular lattice has 1/3; a different value is noted in the report."}
       model:
         type: object
         description: Particle masses and model options.
