@@ -337,10 +337,10 @@ class CpuBackend final : public Backend {
   template <int D>
   FireSums fire_forces(const KernelData<D>& p, real restart_dt) {
     const int64_t nblocks = (p.n + kFireBlock - 1) / kFireBlock;
-    fire_partial_.assign(static_cast<size_t>(std::max<int64_t>(nblocks, 1)), FireTerms{});
+    fire_partial_.assign(static_cast<size_t>(std::max<int64_t>(nblocks, 1)), FireSums{});
 #pragma omp parallel for schedule(static) num_threads(threads_)
     for (int64_t b = 0; b < nblocks; ++b) {
-      FireTerms t[kFireBlock];
+      FireSums t[kFireBlock];
       const int64_t first = b * kFireBlock;
       for (int k = 0; k < kFireBlock; ++k)
         if (first + k < p.n) t[k] = relax_force_body(p, first + k, restart_dt);
@@ -350,7 +350,7 @@ class CpuBackend final : public Backend {
     while (fire_partial_.size() > 1) {
       const size_t groups = (fire_partial_.size() + kFireBlock - 1) / kFireBlock;
       for (size_t g = 0; g < groups; ++g) {
-        FireTerms t[kFireBlock];
+        FireSums t[kFireBlock];
         for (size_t k = 0; k < kFireBlock && g * kFireBlock + k < fire_partial_.size(); ++k)
           t[k] = fire_partial_[g * kFireBlock + k];
         fire_tree(t);
@@ -358,7 +358,7 @@ class CpuBackend final : public Backend {
       }
       fire_partial_.resize(groups);
     }
-    return fire_sums(fire_partial_[0]);
+    return fire_partial_[0];
   }
 
   // Breaks by the policy the springs overstretch_body finds; ties of `one` go to the lowest index.
@@ -443,7 +443,7 @@ class CpuBackend final : public Backend {
   bool forces_valid_ = false;
   bool fused_ = false;
   SlotModel slots_;
-  std::vector<FireTerms> fire_partial_;
+  std::vector<FireSums> fire_partial_;
 };
 
 }  // namespace

@@ -553,13 +553,8 @@ CULSM_HD bool finite_body(const KernelData<D>& p, int64_t i) {
 
 constexpr int kFireBlock = 256;
 
-// A particle's (or a block's) share of FireSums: sums in s[0..3] (v.f, v.v, f.f, energy), maxima
-// in the other two (largest |v| component, largest |f|^2).
-struct FireTerms {
-  real vf = 0, vv = 0, ff = 0, energy = 0, vmax = 0, fmax2 = 0;
-};
-
-CULSM_HD void fire_combine(FireTerms& a, const FireTerms& b) {
+// A particle's (or a block's) share of FireSums: the sums add, the maxima take the larger.
+CULSM_HD void fire_combine(FireSums& a, const FireSums& b) {
   a.vf += b.vf;
   a.vv += b.vv;
   a.ff += b.ff;
@@ -570,26 +565,15 @@ CULSM_HD void fire_combine(FireTerms& a, const FireTerms& b) {
 
 // The reduction tree over kFireBlock terms (t[k] += t[k + stride], stride = kFireBlock / 2 ... 1),
 // as the CUDA backend's shared-memory tree runs it; t[0] holds the result.
-inline void fire_tree(FireTerms* t) {
+inline void fire_tree(FireSums* t) {
   for (int stride = kFireBlock / 2; stride > 0; stride /= 2)
     for (int k = 0; k < stride; ++k) fire_combine(t[k], t[k + stride]);
-}
-
-CULSM_HD FireSums fire_sums(const FireTerms& t) {
-  FireSums s;
-  s.vf = t.vf;
-  s.vv = t.vv;
-  s.ff = t.ff;
-  s.energy = t.energy;
-  s.vmax = t.vmax;
-  s.fmax2 = t.fmax2;
-  return s;
 }
 
 // restart_dt > 0: the iteration restarts from v = 0, and vmax is that of v = restart_dt F / m
 // (LAMMPS' velocity estimate for the move limit); otherwise that of the current velocities.
 template <int D>
-CULSM_HD FireTerms relax_force_body(const KernelData<D>& p, int64_t i, real restart_dt) {
+CULSM_HD FireSums relax_force_body(const KernelData<D>& p, int64_t i, real restart_dt) {
   real force[D];
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) force[c] = 0;
@@ -608,7 +592,7 @@ CULSM_HD FireTerms relax_force_body(const KernelData<D>& p, int64_t i, real rest
   const int32_t t = p.type[i];
   const int32_t mask = p.fixed_mask[t];
   const real dtfm = restart_dt / p.mass[t];
-  FireTerms out;
+  FireSums out;
   out.energy = real(0.5) * energy;  // half of each spring at either end
   CULSM_UNROLL
   for (int c = 0; c < D; ++c) {

@@ -886,7 +886,7 @@ class CudaBackend final : public Backend {
     CULSM_CUDA_CHECK(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeThreadLocal));
     dispatch([&](auto p) {
       FireDevice* fire = fire_dev_.get();
-      FireTerms* partial = fire_partial_.get();
+      FireSums* partial = fire_partial_.get();
       const int nb = blocks_for(p.n);
       for (int k = 0; k < kFireChunk; ++k) {
         fire_begin_kernel<<<1, 1, 0, stream_>>>(fire);
@@ -1314,7 +1314,7 @@ class CudaBackend final : public Backend {
   std::map<std::pair<const void*, int>, int> blocks_per_sm_;  // (kernel, threads per block)
   // Minimisation and quasi-static loading.
   std::array<DeviceBuffer<real>, 3> xprev_;  // System::x_prev
-  DeviceBuffer<FireTerms> fire_partial_;
+  DeviceBuffer<FireSums> fire_partial_;
   DeviceBuffer<FireDevice> fire_dev_;
   PinnedArray<FireDevice> fire_host_;
   DeviceBuffer<unsigned long long> scan_dev_;

@@ -21,7 +21,7 @@ struct FireDevice {
 };
 
 // t[0..kFireBlock) of shared memory into t[0], with fire_tree's pairing.
-__device__ inline void fire_tree_shared(FireTerms* t) {
+__device__ inline void fire_tree_shared(FireSums* t) {
   const int k = static_cast<int>(threadIdx.x);
   for (int stride = kFireBlock / 2; stride > 0; stride /= 2) {
     __syncthreads();
@@ -34,30 +34,30 @@ __device__ inline void fire_tree_shared(FireTerms* t) {
 // after an uphill step's half step back (only then, and with vmax of dt F / m).
 template <int D>
 __global__ void __launch_bounds__(kFireBlock) fire_force_kernel(KernelData<D> p, const FireDevice* fire, bool restart,
-                                                                FireTerms* partial) {
+                                                                FireSums* partial) {
   if (fire->ctl.stop != FireStop::running || (restart && !fire->ctl.restart)) return;
-  __shared__ FireTerms t[kFireBlock];
+  __shared__ FireSums t[kFireBlock];
   const int64_t i = static_cast<int64_t>(blockIdx.x) * kFireBlock + threadIdx.x;
-  t[threadIdx.x] = i < p.n ? relax_force_body(p, i, restart ? fire->ctl.dt : real(0)) : FireTerms{};
+  t[threadIdx.x] = i < p.n ? relax_force_body(p, i, restart ? fire->ctl.dt : real(0)) : FireSums{};
   fire_tree_shared(t);
   if (threadIdx.x == 0) partial[blockIdx.x] = t[0];
 }
 
 // The block partials reduced in place in groups of kFireBlock until one is left, by one block.
-__device__ inline FireSums fire_reduce_partials(FireTerms* partial, int64_t count) {
-  __shared__ FireTerms t[kFireBlock];
+__device__ inline FireSums fire_reduce_partials(FireSums* partial, int64_t count) {
+  __shared__ FireSums t[kFireBlock];
   while (count > 1) {
     const int64_t groups = (count + kFireBlock - 1) / kFireBlock;
     for (int64_t g = 0; g < groups; ++g) {
       const int64_t k = g * kFireBlock + threadIdx.x;
-      t[threadIdx.x] = k < count ? partial[k] : FireTerms{};
+      t[threadIdx.x] = k < count ? partial[k] : FireSums{};
       fire_tree_shared(t);
       if (threadIdx.x == 0) partial[g] = t[0];  // g <= every index the next groups read
       __syncthreads();
     }
     count = groups;
   }
-  return fire_sums(partial[0]);
+  return partial[0];
 }
 
 enum class FireStage { start, limit, end };
@@ -65,7 +65,7 @@ enum class FireStage { start, limit, end };
 // The control after a force pass, on one block: start (a new minimisation), limit (after a
 // restart's force pass: the move's time step), end (stopping rules; the sums kept for the next
 // iteration's start).
-__global__ void __launch_bounds__(kFireBlock) fire_control_kernel(FireDevice* fire, FireTerms* partial, int64_t blocks,
+__global__ void __launch_bounds__(kFireBlock) fire_control_kernel(FireDevice* fire, FireSums* partial, int64_t blocks,
                                                                   FireStage stage, FireParams prm, real ftol, real etol,
                                                                   int64_t maxiter) {
   if (stage != FireStage::start &&
